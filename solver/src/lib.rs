@@ -1,0 +1,5 @@
+//! `spp-solver`: finite-strain contact finite elements for the single pillar
+//! pair (SPP) of the soft-matter tribology paper. Pure computation: no async,
+//! no files, no database. See `ARCHITECTURE.md` at the repository root.
+
+pub mod mesh;
