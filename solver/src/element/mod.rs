@@ -1,0 +1,3 @@
+//! Finite elements: the trilinear hexahedron and its quadrature.
+
+pub mod hex8;
