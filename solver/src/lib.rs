@@ -3,4 +3,5 @@
 //! no files, no database. See `ARCHITECTURE.md` at the repository root.
 
 pub mod element;
+pub mod material;
 pub mod mesh;
