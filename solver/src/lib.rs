@@ -2,6 +2,10 @@
 //! pair (SPP) of the soft-matter tribology paper. Pure computation: no async,
 //! no files, no database. See `ARCHITECTURE.md` at the repository root.
 
+pub mod assembly;
 pub mod element;
+pub mod linalg;
 pub mod material;
 pub mod mesh;
+pub mod nonlinear;
+pub mod problem;

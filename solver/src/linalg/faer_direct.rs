@@ -1,0 +1,245 @@
+//! Direct solvers on faer's sparse factorizations.
+//!
+//! * [`SparseLdlt`]: symmetric LDL^T (supernodal, AMD ordering) for the
+//!   symmetric tangents of hyperelasticity; only the lower triangle is read.
+//! * [`SparseLu`]: LU with partial pivoting (COLAMD) for the unsymmetric
+//!   tangents that friction produces.
+//!
+//! The symbolic factorization is computed once per pattern; numeric storage
+//! and scratch memory are kept between factorizations. Parallelism is set
+//! explicitly by the caller through `threads` (1 = sequential).
+
+use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use std::sync::Arc;
+
+fn par(threads: usize) -> Par {
+    if threads <= 1 {
+        Par::Seq
+    } else {
+        Par::rayon(threads)
+    }
+}
+
+fn symbolic(p: &CscPattern) -> SymbolicSparseColMatRef<'_, usize> {
+    SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx)
+}
+
+fn rhs_mat(rhs: &mut [f64]) -> MatMut<'_, f64> {
+    let n = rhs.len();
+    MatMut::from_column_major_slice_mut(rhs, n, 1)
+}
+
+/// Sparse symmetric LDL^T.
+pub struct SparseLdlt {
+    threads: usize,
+    pattern: Option<Arc<CscPattern>>,
+    symbolic: Option<SymbolicCholesky<usize>>,
+    l_values: Vec<f64>,
+    scratch: MemBuffer,
+    factorized: bool,
+}
+
+impl SparseLdlt {
+    pub fn new(threads: usize) -> Self {
+        SparseLdlt {
+            threads,
+            pattern: None,
+            symbolic: None,
+            l_values: Vec::new(),
+            scratch: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
+            factorized: false,
+        }
+    }
+}
+
+impl LinearSolver for SparseLdlt {
+    fn name(&self) -> &'static str {
+        "ldlt"
+    }
+
+    fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
+        if self.pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, pattern)) {
+            return Ok(());
+        }
+        let n = pattern.n;
+        let sym = factorize_symbolic_cholesky(symbolic(pattern), Side::Lower, Default::default(), Default::default())
+            .map_err(|_| LinearSolverError::OutOfMemory { n })?;
+        let par = par(self.threads);
+        let req = sym
+            .factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+            .or(sym.solve_in_place_scratch::<f64>(1, par));
+        self.scratch = MemBuffer::try_new(req).map_err(|_| LinearSolverError::OutOfMemory { n })?;
+        self.l_values = vec![0.0; sym.len_val()];
+        self.symbolic = Some(sym);
+        self.pattern = Some(pattern.clone());
+        self.factorized = false;
+        Ok(())
+    }
+
+    fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
+        self.analyze(&matrix.pattern)?;
+        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let p = &matrix.pattern;
+        let a = SparseColMatRef::new(symbolic(p), &matrix.values);
+        self.factorized = false;
+        sym.factorize_numeric_ldlt::<f64>(
+            &mut self.l_values,
+            a,
+            Side::Lower,
+            LdltRegularization::default(),
+            par(self.threads),
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        )
+        .map_err(|_| LinearSolverError::Singular { n: p.n, solver: "ldlt" })?;
+        // LDL^T without pivoting can "succeed" with a zero or non-finite pivot.
+        if !self.l_values.iter().all(|v| v.is_finite()) {
+            return Err(LinearSolverError::Singular { n: p.n, solver: "ldlt" });
+        }
+        self.factorized = true;
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        if !self.factorized {
+            return Err(LinearSolverError::NotAnalyzed);
+        }
+        LdltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(
+            Conj::No,
+            rhs_mat(rhs),
+            par(self.threads),
+            MemStack::new(&mut self.scratch),
+        );
+        Ok(())
+    }
+}
+
+/// Sparse LU with partial pivoting.
+pub struct SparseLu {
+    threads: usize,
+    pattern: Option<Arc<CscPattern>>,
+    symbolic: Option<SymbolicLu<usize>>,
+    numeric: NumericLu<usize, f64>,
+    scratch: MemBuffer,
+    factorized: bool,
+}
+
+impl SparseLu {
+    pub fn new(threads: usize) -> Self {
+        SparseLu {
+            threads,
+            pattern: None,
+            symbolic: None,
+            numeric: NumericLu::new(),
+            scratch: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
+            factorized: false,
+        }
+    }
+}
+
+impl LinearSolver for SparseLu {
+    fn name(&self) -> &'static str {
+        "lu"
+    }
+
+    fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
+        if self.pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, pattern)) {
+            return Ok(());
+        }
+        let n = pattern.n;
+        let sym = factorize_symbolic_lu(symbolic(pattern), Default::default())
+            .map_err(|_| LinearSolverError::OutOfMemory { n })?;
+        let par = par(self.threads);
+        let req = sym
+            .factorize_numeric_lu_scratch::<f64>(par, Default::default())
+            .or(sym.solve_in_place_scratch::<f64>(1, par));
+        self.scratch = MemBuffer::try_new(req).map_err(|_| LinearSolverError::OutOfMemory { n })?;
+        self.symbolic = Some(sym);
+        self.pattern = Some(pattern.clone());
+        self.factorized = false;
+        Ok(())
+    }
+
+    fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
+        self.analyze(&matrix.pattern)?;
+        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let p = &matrix.pattern;
+        let a = SparseColMatRef::new(symbolic(p), &matrix.values);
+        self.factorized = false;
+        sym.factorize_numeric_lu::<f64>(
+            &mut self.numeric,
+            a,
+            par(self.threads),
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        )
+        .map_err(|_| LinearSolverError::Singular { n: p.n, solver: "lu" })?;
+        self.factorized = true;
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        if !self.factorized {
+            return Err(LinearSolverError::NotAnalyzed);
+        }
+        let lu = faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
+        lu.solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par(self.threads), MemStack::new(&mut self.scratch));
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1-D Laplacian plus an unsymmetric perturbation when `skew` != 0.
+    fn tridiagonal(n: usize, skew: f64) -> CscMatrix {
+        let cols = (0..n)
+            .map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect())
+            .collect();
+        let pattern = Arc::new(CscPattern::from_columns(cols));
+        let mut m = CscMatrix::zeros(pattern.clone());
+        for c in 0..n {
+            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+                let r = pattern.row_idx[k];
+                m.values[k] = if r == c { 2.5 } else if r < c { -1.0 + skew } else { -1.0 - skew };
+            }
+        }
+        m
+    }
+
+    fn check(solver: &mut dyn LinearSolver, m: &CscMatrix) {
+        let n = m.pattern.n;
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; n];
+        m.mul_vec(&x, &mut b);
+        solver.factorize(m).unwrap();
+        solver.solve_in_place(&mut b).unwrap();
+        // A well-conditioned (diagonally dominant) system: 1e-12 absolute.
+        let err = x.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-12, "{} error {err:e}", solver.name());
+    }
+
+    #[test]
+    fn ldlt_and_lu_solve_and_reuse_the_symbolic_factorization() {
+        let m = tridiagonal(200, 0.0);
+        for threads in [1, 2] {
+            let mut ldlt = SparseLdlt::new(threads);
+            check(&mut ldlt, &m);
+            // Same pattern, new values: no new analysis, still exact.
+            let mut m2 = m.clone();
+            m2.values.iter_mut().for_each(|v| *v *= 3.0);
+            check(&mut ldlt, &m2);
+        }
+        let mut lu = SparseLu::new(1);
+        check(&mut lu, &tridiagonal(200, 0.3));
+    }
+}

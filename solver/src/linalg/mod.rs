@@ -1,0 +1,85 @@
+//! Sparse matrices in compressed-column form and the linear solvers behind
+//! one small trait, so the Newton solver never sees faer directly.
+//!
+//! The pattern is analysed once (symbolic factorization, fill-reducing
+//! ordering) and reused by every numeric factorization with the same pattern.
+
+mod faer_direct;
+mod pattern;
+
+pub use faer_direct::{SparseLdlt, SparseLu};
+pub use pattern::CscPattern;
+
+use std::sync::Arc;
+
+/// A square sparse matrix: a shared pattern and its values.
+#[derive(Clone, Debug)]
+pub struct CscMatrix {
+    pub pattern: Arc<CscPattern>,
+    pub values: Vec<f64>,
+}
+
+impl CscMatrix {
+    pub fn zeros(pattern: Arc<CscPattern>) -> Self {
+        let nnz = pattern.nnz();
+        CscMatrix {
+            pattern,
+            values: vec![0.0; nnz],
+        }
+    }
+
+    /// y = A x
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        let p = &self.pattern;
+        for (c, xc) in x.iter().enumerate().take(p.n) {
+            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                y[p.row_idx[k]] += self.values[k] * xc;
+            }
+        }
+    }
+
+    /// Largest |A_ij - A_ji| relative to the largest |A_ij|.
+    pub fn relative_asymmetry(&self) -> f64 {
+        let p = &self.pattern;
+        let (mut amax, mut dmax) = (0.0_f64, 0.0_f64);
+        for c in 0..p.n {
+            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                let r = p.row_idx[k];
+                amax = amax.max(self.values[k].abs());
+                if let Some(kt) = p.position(c, r) {
+                    dmax = dmax.max((self.values[k] - self.values[kt]).abs());
+                }
+            }
+        }
+        if amax > 0.0 {
+            dmax / amax
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Why a linear solve failed.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum LinearSolverError {
+    #[error("the matrix of {n} equations is singular or not factorizable ({solver})")]
+    Singular { n: usize, solver: &'static str },
+    #[error("out of memory factorizing {n} equations")]
+    OutOfMemory { n: usize },
+    #[error("factorize() or solve() called before analyze() on a matching pattern")]
+    NotAnalyzed,
+}
+
+/// A direct sparse solver with symbolic reuse.
+pub trait LinearSolver: Send {
+    /// Short name for reports ("ldlt", "lu").
+    fn name(&self) -> &'static str;
+    /// Symbolic analysis of a pattern; repeated calls with the same pattern
+    /// (same `Arc`) are free.
+    fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError>;
+    /// Numeric factorization of a matrix on the analysed pattern.
+    fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError>;
+    /// Overwrites `rhs` with the solution of A x = rhs.
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError>;
+}

@@ -1,0 +1,139 @@
+//! Automatic load incrementation: lambda goes from 0 to 1 in steps that are
+//! cut back when Newton fails and grow when it converges easily. Each
+//! increment starts from a secant predictor (linear extrapolation of the last
+//! two converged states), falling back to the last state if that fails.
+
+use super::newton::{newton_solve, NewtonSettings};
+use super::{Control, IncrementReport, IncrementalSystem, Observer, SolveError, Timings};
+use crate::linalg::LinearSolver;
+
+/// Increment control (plain data). Steps are fractions of the load factor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IncrementSettings {
+    pub initial_step: f64,
+    pub min_step: f64,
+    pub max_step: f64,
+    /// Grow the step after an increment that took at most this many iterations.
+    pub easy_iterations: usize,
+    pub growth: f64,
+    pub cutback: f64,
+    pub max_increments: usize,
+}
+
+impl Default for IncrementSettings {
+    fn default() -> Self {
+        IncrementSettings {
+            initial_step: 0.1,
+            min_step: 1e-6,
+            max_step: 1.0,
+            easy_iterations: 5,
+            growth: 1.5,
+            cutback: 0.25,
+            max_increments: 100_000,
+        }
+    }
+}
+
+/// Converged end state of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticSolution {
+    /// Free displacements at the final load factor.
+    pub u: Vec<f64>,
+    pub load_factor: f64,
+    pub increments: Vec<IncrementReport>,
+    pub timings: Timings,
+}
+
+/// Drives `system` from lambda = 0 (state `u0`) to lambda = 1.
+pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
+    system: &mut S,
+    linear: &mut dyn LinearSolver,
+    u0: Vec<f64>,
+    newton: &NewtonSettings,
+    settings: &IncrementSettings,
+    observer: &mut O,
+) -> Result<StaticSolution, SolveError> {
+    let n = system.n_free();
+    assert_eq!(u0.len(), n);
+    let mut tangent = system.new_tangent();
+    let mut u = u0;
+    let mut u_prev: Option<(Vec<f64>, f64)> = None; // state and lambda of the increment before
+    let mut lambda = 0.0;
+    let mut step = settings.initial_step.min(settings.max_step);
+    let mut reports = Vec::new();
+    let mut total = Timings::default();
+    let mut trial = vec![0.0; n];
+    let mut cutbacks = 0;
+    while lambda < 1.0 {
+        if reports.len() >= settings.max_increments {
+            return Err(SolveError::NoConvergence {
+                load_factor: lambda,
+                step,
+                reason: format!("{} increments reached", settings.max_increments),
+            });
+        }
+        let target = (lambda + step).min(1.0);
+        let h = target - lambda;
+        // Secant predictor, then the plain previous state.
+        let mut attempts: Vec<bool> = vec![u_prev.is_some(), false];
+        attempts.dedup();
+        let mut outcome = None;
+        let mut last_failure = String::new();
+        for use_secant in attempts {
+            trial.copy_from_slice(&u);
+            if let (true, Some((up, lp))) = (use_secant, &u_prev) {
+                let s = h / (lambda - lp);
+                for i in 0..n {
+                    trial[i] += s * (u[i] - up[i]);
+                }
+            }
+            let o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+            total += o.timings;
+            if o.converged {
+                outcome = Some(o);
+                break;
+            }
+            last_failure = o.failure.unwrap_or_default();
+        }
+        let Some(o) = outcome else {
+            cutbacks += 1;
+            step *= settings.cutback;
+            if step < settings.min_step {
+                return Err(SolveError::NoConvergence {
+                    load_factor: lambda,
+                    step,
+                    reason: last_failure,
+                });
+            }
+            continue;
+        };
+        system.commit(target, &trial);
+        u_prev = Some((std::mem::replace(&mut u, trial.clone()), lambda));
+        lambda = if target >= 1.0 { 1.0 } else { target };
+        let report = IncrementReport {
+            increment: reports.len() + 1,
+            load_factor: lambda,
+            step: h,
+            iterations: o.iterations,
+            residual_history: o.residual_history,
+            energy_history: o.energy_history,
+            cutbacks,
+            timings: o.timings,
+        };
+        cutbacks = 0;
+        if o.iterations <= settings.easy_iterations {
+            step = (step * settings.growth).min(settings.max_step);
+        }
+        let control = observer.increment(system, &u, &report);
+        reports.push(report);
+        if control == Control::Cancel {
+            return Err(SolveError::Cancelled { load_factor: lambda });
+        }
+    }
+    Ok(StaticSolution {
+        u,
+        load_factor: lambda,
+        increments: reports,
+        timings: total,
+    })
+}

@@ -1,0 +1,117 @@
+//! Nonlinear static solution by Newton-Raphson under a load factor lambda in
+//! [0, 1], with automatic increments (cut back on failure, grow on easy
+//! convergence), a residual-norm line search, and an observer that receives
+//! a report per increment and may cancel.
+//!
+//! The solver sees only an [`IncrementalSystem`] (residual, tangent, commit)
+//! and a [`LinearSolver`](crate::linalg::LinearSolver): it knows nothing of
+//! elements, contact or meshes.
+
+mod driver;
+mod newton;
+
+pub use driver::{solve_incrementally, IncrementSettings, StaticSolution};
+pub use newton::{newton_solve, NewtonOutcome, NewtonSettings};
+
+use crate::linalg::{CscMatrix, LinearSolverError};
+use std::time::Duration;
+
+/// Why evaluating the system failed at a trial state (the step is retried
+/// with a smaller increment or a shorter line-search step).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EvaluationError {
+    #[error("element {element} inverted (Jacobian {det:.3e})")]
+    InvertedElement { element: usize, det: f64 },
+    #[error("{0}")]
+    Other(String),
+}
+
+/// A discretized problem driven by a load factor.
+pub trait IncrementalSystem {
+    /// Number of unknowns (free dofs).
+    fn n_free(&self) -> usize;
+
+    /// Residual r(u, lambda) = f_int - lambda f_ext over free dofs at the free
+    /// displacements `u` with prescribed dofs at their values for `lambda`;
+    /// with `tangent`, also dr/du. The system may give the tangent a new
+    /// pattern (for example when contact pairs change).
+    fn evaluate(
+        &mut self,
+        lambda: f64,
+        u: &[f64],
+        residual: &mut [f64],
+        tangent: Option<&mut CscMatrix>,
+    ) -> Result<(), EvaluationError>;
+
+    /// A matrix with the system's current pattern, for the first tangent.
+    fn new_tangent(&self) -> CscMatrix;
+
+    /// A force scale (N) for relative convergence tests at the state last
+    /// evaluated: the largest of external loads and reactions.
+    fn force_scale(&self) -> f64;
+
+    /// Called once an increment converged at (lambda, u): update history.
+    fn commit(&mut self, _lambda: f64, _u: &[f64]) {}
+}
+
+/// Observer verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Cancel,
+}
+
+/// Wall time spent in each phase of the solution.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timings {
+    pub assembly: Duration,
+    pub factorization: Duration,
+    pub solve: Duration,
+}
+
+impl std::ops::AddAssign for Timings {
+    fn add_assign(&mut self, o: Self) {
+        self.assembly += o.assembly;
+        self.factorization += o.factorization;
+        self.solve += o.solve;
+    }
+}
+
+/// What happened in one (accepted) increment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IncrementReport {
+    /// 1-based number of the accepted increment.
+    pub increment: usize,
+    pub load_factor: f64,
+    pub step: f64,
+    pub iterations: usize,
+    /// Residual norm (N) before each iteration's update, and the final one.
+    pub residual_history: Vec<f64>,
+    /// |du . r| (N mm) of each iteration.
+    pub energy_history: Vec<f64>,
+    /// Failed attempts (cutbacks) before this increment converged.
+    pub cutbacks: usize,
+    pub timings: Timings,
+}
+
+/// Receives increment reports; returning [`Control::Cancel`] stops the solve.
+pub trait Observer<S: ?Sized> {
+    fn increment(&mut self, system: &S, u: &[f64], report: &IncrementReport) -> Control;
+}
+
+impl<S: ?Sized, F: FnMut(&S, &[f64], &IncrementReport) -> Control> Observer<S> for F {
+    fn increment(&mut self, system: &S, u: &[f64], report: &IncrementReport) -> Control {
+        self(system, u, report)
+    }
+}
+
+/// Why a solve stopped without reaching lambda = 1.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    #[error("no convergence at load factor {load_factor:.6} with the smallest step {step:.3e}: {reason}")]
+    NoConvergence { load_factor: f64, step: f64, reason: String },
+    #[error("cancelled by the observer at load factor {load_factor:.6}")]
+    Cancelled { load_factor: f64 },
+    #[error("linear solver: {0}")]
+    Linear(#[from] LinearSolverError),
+}

@@ -1,0 +1,173 @@
+//! Newton-Raphson at a fixed load factor, with a backtracking line search on
+//! the residual norm.
+//!
+//! Converged when ||r|| <= force_tolerance * max(force scale, ||r_0||_floor)
+//! + absolute_force_tolerance and |du . r| <= energy_tolerance * |du_0 . r_0|
+//! (the energy test is waived once ||r|| is below 1e-3 of the force bound).
+
+use super::{EvaluationError, IncrementalSystem, Timings};
+use crate::linalg::{CscMatrix, LinearSolver};
+use std::time::Instant;
+
+/// Newton settings (plain data).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonSettings {
+    pub max_iterations: usize,
+    /// Relative force tolerance on the residual norm.
+    pub force_tolerance: f64,
+    /// Absolute floor (N) of the force tolerance.
+    pub absolute_force_tolerance: f64,
+    /// Relative tolerance of |du . r| against the first iteration's.
+    pub energy_tolerance: f64,
+    /// Backtracking steps of the line search (0 = full Newton steps).
+    pub line_search_steps: usize,
+    /// Give up when ||r|| grows beyond this factor of the first residual.
+    pub divergence_factor: f64,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            max_iterations: 25,
+            force_tolerance: 1e-8,
+            absolute_force_tolerance: 1e-12,
+            energy_tolerance: 1e-16,
+            line_search_steps: 4,
+            divergence_factor: 1e8,
+        }
+    }
+}
+
+/// Result of one Newton solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NewtonOutcome {
+    pub converged: bool,
+    pub iterations: usize,
+    pub residual_history: Vec<f64>,
+    pub energy_history: Vec<f64>,
+    pub timings: Timings,
+    /// Why it failed, when it did.
+    pub failure: Option<String>,
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Solves r(u, lambda) = 0 for `u` (updated in place) starting from `u`.
+pub fn newton_solve<S: IncrementalSystem + ?Sized>(
+    system: &mut S,
+    linear: &mut dyn LinearSolver,
+    tangent: &mut CscMatrix,
+    lambda: f64,
+    u: &mut [f64],
+    settings: &NewtonSettings,
+) -> NewtonOutcome {
+    let n = system.n_free();
+    let mut out = NewtonOutcome {
+        converged: false,
+        iterations: 0,
+        residual_history: Vec::new(),
+        energy_history: Vec::new(),
+        timings: Timings::default(),
+        failure: None,
+    };
+    let mut r = vec![0.0; n];
+    let mut du = vec![0.0; n];
+    let mut trial = vec![0.0; n];
+    let mut r_trial = vec![0.0; n];
+    let t = Instant::now();
+    if let Err(e) = system.evaluate(lambda, u, &mut r, Some(tangent)) {
+        out.failure = Some(format!("at the predictor: {e}"));
+        return out;
+    }
+    out.timings.assembly += t.elapsed();
+    let mut r_norm = norm(&r);
+    let r0 = r_norm;
+    let mut energy0 = None;
+    loop {
+        out.residual_history.push(r_norm);
+        let force_bound = settings.force_tolerance * system.force_scale().max(f64::MIN_POSITIVE)
+            + settings.absolute_force_tolerance;
+        let energy_ok = match (energy0, out.energy_history.last()) {
+            (Some(e0), Some(&e)) => e <= settings.energy_tolerance * e0,
+            _ => false,
+        };
+        if r_norm <= force_bound && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0) {
+            out.converged = true;
+            return out;
+        }
+        if !r_norm.is_finite() || r_norm > settings.divergence_factor * r0.max(force_bound) {
+            out.failure = Some(format!("diverged: residual {r_norm:.3e} N"));
+            return out;
+        }
+        if out.iterations >= settings.max_iterations {
+            out.failure = Some(format!(
+                "{} iterations, residual {r_norm:.3e} N > {force_bound:.3e} N",
+                out.iterations
+            ));
+            return out;
+        }
+        // Newton direction: K du = -r
+        let t = Instant::now();
+        if let Err(e) = linear.factorize(tangent) {
+            out.failure = Some(e.to_string());
+            return out;
+        }
+        out.timings.factorization += t.elapsed();
+        let t = Instant::now();
+        du.iter_mut().zip(&r).for_each(|(d, r)| *d = -r);
+        if let Err(e) = linear.solve_in_place(&mut du) {
+            out.failure = Some(e.to_string());
+            return out;
+        }
+        out.timings.solve += t.elapsed();
+        let energy = du.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().abs();
+        out.energy_history.push(energy);
+        energy0.get_or_insert(energy);
+        out.iterations += 1;
+
+        // Line search on ||r||: the full step unless it fails or does not
+        // reduce the residual; then backtrack by quadratic interpolation of
+        // ||r||^2. The tangent is assembled with each trial, so the accepted
+        // trial's tangent is ready for the next iteration.
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for attempt in 0..=settings.line_search_steps {
+            for i in 0..n {
+                trial[i] = u[i] + alpha * du[i];
+            }
+            let t = Instant::now();
+            let eval = system.evaluate(lambda, &trial, &mut r_trial, Some(tangent));
+            out.timings.assembly += t.elapsed();
+            let phi = match eval {
+                Ok(()) => norm(&r_trial),
+                Err(EvaluationError::InvertedElement { .. }) => f64::INFINITY,
+                Err(e) => {
+                    out.failure = Some(e.to_string());
+                    return out;
+                }
+            };
+            if phi < r_norm || (settings.line_search_steps == 0 && phi.is_finite()) {
+                accepted = Some(phi);
+                break;
+            }
+            if attempt == settings.line_search_steps {
+                break;
+            }
+            alpha = if phi.is_finite() {
+                let (p0, p1) = (r_norm * r_norm, phi * phi);
+                (alpha * alpha * p0 / (p1 + p0 * (2.0 * alpha - 1.0))).clamp(0.1 * alpha, 0.5 * alpha)
+            } else {
+                0.5 * alpha
+            };
+        }
+        let Some(phi) = accepted else {
+            out.failure = Some(format!("line search found no decrease from {r_norm:.3e} N"));
+            return out;
+        };
+        u.copy_from_slice(&trial);
+        std::mem::swap(&mut r, &mut r_trial);
+        r_norm = phi;
+    }
+}
