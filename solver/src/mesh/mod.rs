@@ -1,6 +1,17 @@
 //! Hexahedral meshes of the single-pillar-pair (SPP) geometry and of the small
 //! verification problems, with named node and face sets.
 //!
+//! Submodules:
+//! - [`spp`]: [`SppGeometry`] (paper dimensions) and [`spp_mesh`], the
+//!   two-body pillar-on-substrate mesh, with [`MeshError`] for invalid input;
+//! - [`verification`]: [`block`], [`cylinder`], [`cylinder_on_block`],
+//!   [`crossed_cylinders`] for verification problems;
+//! - [`quality`]: [`MeshQuality`], [`quality`](quality::quality), and face
+//!   and volume queries on [`Mesh`];
+//! - `section`, `body`, `grading`, `weld` (crate-private): the 2-D O-grid
+//!   cross-sections, their extrusion and placement, 1-D gradings, and the
+//!   spatial hash that merges coincident nodes.
+//!
 //! Units: mm. Axes: x = lateral offset, y = sliding direction, z = vertical
 //! (`SPEC.md` section 1).
 //!
@@ -10,6 +21,19 @@
 //! zeta = +1. Every element has a positive Jacobian in that order.
 
 use std::collections::BTreeMap;
+
+mod body;
+mod grading;
+pub mod quality;
+mod section;
+pub mod spp;
+pub mod verification;
+mod weld;
+
+pub use quality::{face_normal_and_area, quality, MeshQuality};
+pub use spp::{spp_mesh, MeshError, SppDiscretisation, SppGeometry};
+pub use verification::{block, crossed_cylinders, cylinder, cylinder_on_block, CylinderSegment};
+pub use weld::count_coincident;
 
 /// Local faces of a hex8, node order counter-clockwise seen from outside, so
 /// that the right-hand rule gives the outward normal. Face k corresponds to

@@ -1,0 +1,226 @@
+//! Meshes for verification problems (`SPEC.md` section 7). Units: mm.
+//!
+//! - [`block`]: a structured box, sets `xmin`, `xmax`, `ymin`, `ymax`,
+//!   `zmin`, `zmax` (uniaxial stretch, patch tests).
+//! - [`cylinder`]: an O-grid cylinder along z, z in [0, length], the same
+//!   disc as the SPP pillars; sets `base`, `tip`, `lateral` (Timoshenko beam).
+//! - [`cylinder_on_block`]: one SPP body alone, axis at x = y = 0, the
+//!   sets of body 0 of [`spp_mesh`](super::spp_mesh).
+//! - [`crossed_cylinders`]: two cylinder segments at right angles for the
+//!   Hertz test (equivalent to a sphere of radius R on a flat). Body 0 has its
+//!   axis along x at z = -R, so its top line touches z = 0 at the origin; it
+//!   spans theta in [-alpha, alpha] about the top (y = R sin theta), x in
+//!   [-w/2, w/2], and reaches down from the curved surface to the flat base
+//!   z = -d (vertical lines of nodes, so the base is one plane that can be
+//!   clamped or driven rigidly). Body 1 is body 0 turned 90 degrees about z
+//!   (axis along y) and mirrored z -> gap - z, its lowest point at z = gap.
+//!   Sets `contact0`, `contact1` (curved surfaces), `base0`, `base1` (flat
+//!   faces z = -d and z = gap + d). Grading is geometric, finest at the
+//!   contact point.
+
+use super::body::{extrude, face};
+use super::grading::{one_sided_graded, symmetric_graded, uniform};
+use super::section::disc_section;
+use super::spp::{spp_body, MeshError, SppGeometry};
+use super::Mesh;
+
+/// A structured box from `origin` with edge lengths `size`, `divisions`
+/// elements per direction. Face and node sets `xmin` ... `zmax`.
+///
+/// # Panics
+/// If a size is not positive or a division count is zero.
+pub fn block(origin: [f64; 3], size: [f64; 3], divisions: [usize; 3]) -> Mesh {
+    assert!(size.iter().all(|&l| l > 0.0) && divisions.iter().all(|&n| n > 0));
+    let [nx, ny, nz] = divisions;
+    let id = |i: usize, j: usize, k: usize| (k * (ny + 1) + j) * (nx + 1) + i;
+    let mut mesh = Mesh::default();
+    for k in 0..=nz {
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let f = [
+                    i as f64 / nx as f64,
+                    j as f64 / ny as f64,
+                    k as f64 / nz as f64,
+                ];
+                mesh.nodes
+                    .push([0, 1, 2].map(|d| origin[d] + size[d] * f[d]));
+            }
+        }
+    }
+    let mut sets: [Vec<usize>; 6] = Default::default();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let e = mesh.elements.len();
+                mesh.elements.push([
+                    id(i, j, k),
+                    id(i + 1, j, k),
+                    id(i + 1, j + 1, k),
+                    id(i, j + 1, k),
+                    id(i, j, k + 1),
+                    id(i + 1, j, k + 1),
+                    id(i + 1, j + 1, k + 1),
+                    id(i, j + 1, k + 1),
+                ]);
+                let on = [
+                    i == 0,
+                    i == nx - 1,
+                    j == 0,
+                    j == ny - 1,
+                    k == 0,
+                    k == nz - 1,
+                ];
+                for (s, &b) in on.iter().enumerate() {
+                    if b {
+                        sets[s].push(e);
+                    }
+                }
+            }
+        }
+    }
+    mesh.element_body = vec![0; mesh.elements.len()];
+    // Local faces: xi- = 5, xi+ = 3, eta- = 2, eta+ = 4, zeta- = 0, zeta+ = 1.
+    let names = [
+        ("xmin", 5),
+        ("xmax", 3),
+        ("ymin", 2),
+        ("ymax", 4),
+        ("zmin", 0),
+        ("zmax", 1),
+    ];
+    for (s, (name, local)) in names.iter().enumerate() {
+        let faces = sets[s].iter().map(|&e| face(&mesh, e, *local)).collect();
+        mesh.face_sets.insert(name.to_string(), faces);
+    }
+    mesh.node_sets_from_face_sets();
+    mesh
+}
+
+/// An O-grid cylinder of `radius` along z from 0 to `length`: core
+/// `n_core` x `n_core`, ring `n_ring` radial divisions (4 `n_core` elements
+/// around), `n_axial` uniform layers. Sets `base`, `tip`, `lateral`.
+///
+/// # Panics
+/// If a dimension is not positive or a count is zero (n_core needs >= 2).
+pub fn cylinder(radius: f64, length: f64, n_core: usize, n_ring: usize, n_axial: usize) -> Mesh {
+    assert!(radius > 0.0 && length > 0.0 && n_core >= 2 && n_ring >= 1 && n_axial >= 1);
+    let sec = disc_section(radius, n_core, n_ring);
+    let mut mesh = extrude(&sec, &[0.0], &uniform(length, n_axial));
+    mesh.rename_face_sets(&[("base", "base"), ("tip", "tip"), ("lateral", "lateral")]);
+    mesh.node_sets_from_face_sets();
+    mesh
+}
+
+/// One SPP body (pillar on its substrate block) with its axis at x = y = 0;
+/// only the body dimensions and mesh sizes of `geom` are used. Sets
+/// `bottom_fixed`, `substrate0_inner`, `pillar0_tip`, `pillar0_lateral`.
+pub fn cylinder_on_block(geom: &SppGeometry) -> Result<Mesh, MeshError> {
+    spp_body(geom)
+}
+
+/// Shape and divisions of each segment of [`crossed_cylinders`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CylinderSegment {
+    /// alpha: the segment spans theta in [-alpha, alpha] about the top (rad).
+    pub half_angle: f64,
+    /// w: extent along the cylinder axis, [-w/2, w/2] (mm).
+    pub axial_length: f64,
+    /// d: depth of the flat base below the contact point (mm);
+    /// must exceed the sag R (1 - cos alpha).
+    pub depth: f64,
+    /// Elements around (over 2 alpha), along the axis, and through the depth.
+    pub n_theta: usize,
+    pub n_axial: usize,
+    pub n_depth: usize,
+    /// Size ratio of neighbouring elements, away from the contact point.
+    pub grading: f64,
+}
+
+impl Default for CylinderSegment {
+    /// For R = 1.5: a 1.44 x 1.5 mm footprint, 0.75 mm deep, elements of
+    /// about 0.055 mm at the contact point (Hertz radius ~0.1-0.3 mm).
+    fn default() -> Self {
+        CylinderSegment {
+            half_angle: 0.5,
+            axial_length: 1.5,
+            depth: 0.75,
+            n_theta: 16,
+            n_axial: 16,
+            n_depth: 8,
+            grading: 1.15,
+        }
+    }
+}
+
+fn segment(radius: f64, seg: &CylinderSegment) -> Mesh {
+    let (r, a) = (radius, seg.half_angle);
+    assert!(r > 0.0 && a > 0.0 && a < std::f64::consts::FRAC_PI_2);
+    assert!(seg.depth > r * (1.0 - a.cos()), "depth must exceed the sag");
+    let xs = symmetric_graded(seg.n_axial, seg.grading);
+    let ts = symmetric_graded(seg.n_theta, seg.grading);
+    // mu = 0 on the curved surface (finest), 1 on the base; levels base -> surface.
+    let mu: Vec<f64> = one_sided_graded(seg.n_depth, seg.grading)
+        .into_iter()
+        .rev()
+        .collect();
+    let (nx, nt) = (xs.len(), ts.len());
+    let mut mesh = Mesh::default();
+    for &m in &mu {
+        for &t in &ts {
+            for &x in &xs {
+                let th = a * t;
+                let z_surface = -r + r * th.cos();
+                let z = z_surface + m * (-seg.depth - z_surface);
+                mesh.nodes
+                    .push([0.5 * seg.axial_length * x, r * th.sin(), z]);
+            }
+        }
+    }
+    let id = |i: usize, j: usize, k: usize| (k * nt + j) * nx + i;
+    let (mut base, mut contact) = (Vec::new(), Vec::new());
+    for k in 0..mu.len() - 1 {
+        for j in 0..nt - 1 {
+            for i in 0..nx - 1 {
+                let e = mesh.elements.len();
+                mesh.elements.push([
+                    id(i, j, k),
+                    id(i + 1, j, k),
+                    id(i + 1, j + 1, k),
+                    id(i, j + 1, k),
+                    id(i, j, k + 1),
+                    id(i + 1, j, k + 1),
+                    id(i + 1, j + 1, k + 1),
+                    id(i, j + 1, k + 1),
+                ]);
+                if k == 0 {
+                    base.push(e);
+                }
+                if k == mu.len() - 2 {
+                    contact.push(e);
+                }
+            }
+        }
+    }
+    mesh.element_body = vec![0; mesh.elements.len()];
+    let faces = |list: &[usize], l: u8| list.iter().map(|&e| face(&mesh, e, l)).collect();
+    let (b, c) = (faces(&base, 0), faces(&contact, 1));
+    mesh.face_sets.insert("base0".into(), b);
+    mesh.face_sets.insert("contact0".into(), c);
+    mesh
+}
+
+/// Two crossed cylinder segments of `radius`, the top one lifted to `gap`
+/// above the bottom one (see the module docs). Node sets as the face sets.
+pub fn crossed_cylinders(radius: f64, gap: f64, seg: &CylinderSegment) -> Mesh {
+    let mut bottom = segment(radius, seg);
+    let mut top = bottom.clone();
+    top.transform(|p| [-p[1], p[0], gap - p[2]], true);
+    top.element_body.iter_mut().for_each(|b| *b = 1);
+    top.face_sets = std::mem::take(&mut top.face_sets)
+        .into_iter()
+        .map(|(k, v)| (k.replace('0', "1"), v))
+        .collect();
+    bottom.append(top);
+    bottom.node_sets_from_face_sets();
+    bottom
+}
