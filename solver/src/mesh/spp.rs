@@ -287,3 +287,7 @@ pub fn spp_mesh(geom: &SppGeometry) -> Result<Mesh, MeshError> {
     bottom.append(top);
     Ok(bottom)
 }
+
+#[cfg(test)]
+#[path = "spp_tests.rs"]
+mod tests;

@@ -224,3 +224,165 @@ pub fn crossed_cylinders(radius: f64, gap: f64, seg: &CylinderSegment) -> Mesh {
     bottom.node_sets_from_face_sets();
     bottom
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::quality::{centroid, face_normal_and_area, quality};
+    use crate::mesh::weld::{count_coincident, model_size};
+    use std::f64::consts::PI;
+
+    /// Every face of every set has its normal pointing from the element
+    /// centroid to the face centroid; returns the unit normals.
+    fn outward_normals(mesh: &Mesh, name: &str) -> Vec<[f64; 3]> {
+        mesh.face_sets[name]
+            .iter()
+            .map(|f| {
+                let (n, _) = face_normal_and_area(f, &mesh.nodes);
+                let fc = centroid(&f.nodes.map(|a| mesh.nodes[a]));
+                let ec = mesh.element_centroid(f.element);
+                let d: f64 = (0..3).map(|k| n[k] * (fc[k] - ec[k])).sum();
+                assert!(d > 0.0, "{name}: inward normal");
+                n
+            })
+            .collect()
+    }
+
+    #[test]
+    fn mesh_block_volume_sets_and_normals() {
+        let m = block([1.0, -2.0, 0.5], [2.0, 3.0, 4.0], [2, 3, 4]);
+        assert_eq!((m.n_nodes(), m.n_elements()), (60, 24));
+        // A box: volume and quality exact up to rounding (1e-12).
+        assert!((m.volume_of_body(0) - 24.0).abs() < 1e-12);
+        let q = quality(&m);
+        assert!(q.n_inverted == 0 && (q.min_scaled_jacobian - 1.0).abs() < 1e-12);
+        let expect = [
+            ("xmin", [-1.0, 0.0, 0.0], 12.0),
+            ("xmax", [1.0, 0.0, 0.0], 12.0),
+            ("ymin", [0.0, -1.0, 0.0], 8.0),
+            ("ymax", [0.0, 1.0, 0.0], 8.0),
+            ("zmin", [0.0, 0.0, -1.0], 6.0),
+            ("zmax", [0.0, 0.0, 1.0], 6.0),
+        ];
+        for (name, normal, area) in expect {
+            for n in outward_normals(&m, name) {
+                assert!((0..3).all(|k| (n[k] - normal[k]).abs() < 1e-12), "{name}");
+            }
+            assert!((m.face_set_area(name) - area).abs() < 1e-12, "{name}");
+        }
+        assert_eq!(m.node_sets["zmax"].len(), 12);
+    }
+
+    #[test]
+    fn mesh_cylinder_volume_quality_and_sets() {
+        let (r, l) = (1.5, 4.8);
+        let m = cylinder(r, l, 8, 2, 16);
+        let q = quality(&m);
+        println!(
+            "cylinder: {} nodes, {} elements, {q:?}",
+            m.n_nodes(),
+            m.n_elements()
+        );
+        // Scaled Jacobian floor 0.3 (acceptance); positive at every Gauss point.
+        assert!(q.n_inverted == 0 && q.min_gauss_jacobian > 0.0 && q.min_scaled_jacobian > 0.3);
+        // Exact volume of the extruded 32-gon (1e-10: rounding).
+        let polygon = 16.0 * r * r * (2.0 * PI / 32.0).sin();
+        assert!((m.volume_of_body(0) - polygon * l).abs() < 1e-10);
+        assert_eq!(count_coincident(&m.nodes, 1e-9 * model_size(&m.nodes)), 0);
+        // Planar end faces: normals exact up to rounding (1e-12).
+        assert!(outward_normals(&m, "base")
+            .iter()
+            .all(|n| (n[2] + 1.0).abs() < 1e-12));
+        assert!(outward_normals(&m, "tip")
+            .iter()
+            .all(|n| (n[2] - 1.0).abs() < 1e-12));
+        assert_eq!(m.face_sets["lateral"].len(), 32 * 16);
+        for f in &m.face_sets["lateral"] {
+            let (n, _) = face_normal_and_area(f, &m.nodes);
+            let c = centroid(&f.nodes.map(|a| m.nodes[a]));
+            let rad = (n[0] * c[0] + n[1] * c[1]) / c[0].hypot(c[1]);
+            // Chord facets: normal radial at the centroid (1e-9: rounding).
+            assert!(rad > 1.0 - 1e-9);
+        }
+    }
+
+    #[test]
+    fn mesh_cylinder_on_block_has_body_zero_sets() {
+        let g = SppGeometry {
+            mesh_size: 0.5,
+            ..SppGeometry::default()
+        };
+        let m = cylinder_on_block(&g).unwrap();
+        for name in [
+            "bottom_fixed",
+            "substrate0_inner",
+            "pillar0_tip",
+            "pillar0_lateral",
+        ] {
+            assert!(!m.face_sets[name].is_empty() && !m.node_sets[name].is_empty());
+            outward_normals(&m, name);
+        }
+        let q = quality(&m);
+        assert!(q.n_inverted == 0 && q.min_scaled_jacobian > 0.3);
+        // Tip face z = L (exact, 1e-12).
+        assert!(m.node_sets["pillar0_tip"]
+            .iter()
+            .all(|&a| (m.nodes[a][2] - 4.8).abs() < 1e-12));
+    }
+
+    #[test]
+    fn mesh_crossed_cylinders_geometry_quality_and_sets() {
+        let (r, gap) = (1.5, 0.01);
+        let seg = CylinderSegment::default();
+        let m = crossed_cylinders(r, gap, &seg);
+        let q = quality(&m);
+        println!(
+            "crossed cylinders: {} nodes, {} elements, {q:?}",
+            m.n_nodes(),
+            m.n_elements()
+        );
+        assert!(q.n_inverted == 0 && q.min_gauss_jacobian > 0.0 && q.min_scaled_jacobian > 0.3);
+        // Highest point of body 0 and lowest of body 1 (exact up to rounding, 1e-12).
+        let z = |set: &str| {
+            m.node_sets[set]
+                .iter()
+                .map(|&a| m.nodes[a][2])
+                .collect::<Vec<_>>()
+        };
+        let top0 = z("contact0").into_iter().fold(f64::MIN, f64::max);
+        let low1 = z("contact1").into_iter().fold(f64::MAX, f64::min);
+        assert!(top0.abs() < 1e-12 && (low1 - gap).abs() < 1e-12);
+        assert!(z("base0").iter().all(|v| (v + seg.depth).abs() < 1e-12));
+        assert!(z("base1")
+            .iter()
+            .all(|v| (v - gap - seg.depth).abs() < 1e-12));
+        // Contact normals: radial from each axis (body 0 axis along x at z = -R,
+        // body 1 along y at z = gap + R); chord facets, so 1e-3.
+        for (name, axis_z, drop) in [("contact0", -r, 0), ("contact1", gap + r, 1)] {
+            for (f, n) in m.face_sets[name].iter().zip(outward_normals(&m, name)) {
+                let c = centroid(&f.nodes.map(|a| m.nodes[a]));
+                let mut d = [c[0], c[1], c[2] - axis_z];
+                d[drop] = 0.0;
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let rad = (n[0] * d[0] + n[1] * d[1] + n[2] * d[2]) / len;
+                assert!(rad > 1.0 - 1e-3, "{name}: {rad}");
+            }
+        }
+        assert!(outward_normals(&m, "base0")
+            .iter()
+            .all(|n| (n[2] + 1.0).abs() < 1e-12));
+        assert!(outward_normals(&m, "base1")
+            .iter()
+            .all(|n| (n[2] - 1.0).abs() < 1e-12));
+        // Finest element at the contact point: about 0.055 mm, graded 1.15.
+        let e0 = (0..m.n_elements())
+            .filter(|&e| m.element_body[e] == 0)
+            .min_by(|&a, &b| m.element_volume(a).total_cmp(&m.element_volume(b)))
+            .unwrap();
+        let c = m.element_centroid(e0);
+        assert!(
+            c[0].abs() < 0.06 && c[1].abs() < 0.06 && c[2] > -0.06,
+            "finest at {c:?}"
+        );
+    }
+}
