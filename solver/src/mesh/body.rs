@@ -110,11 +110,9 @@ pub(crate) fn extrude(sec: &Section, substrate_z: &[f64], pillar_z: &[f64]) -> M
             if j == np - 1 {
                 sets.entry("tip").or_default().push((e, 1));
             }
-            for edge in 0..4 {
+            for (edge, &local) in EDGE_FACE.iter().enumerate() {
                 if boundary.contains(&(q, edge)) {
-                    sets.entry("lateral")
-                        .or_default()
-                        .push((e, EDGE_FACE[edge]));
+                    sets.entry("lateral").or_default().push((e, local));
                 }
             }
         }

@@ -160,7 +160,7 @@ impl SppGeometry {
             }
         }
         let (r, s, h_max) = (self.radius, self.mesh_size, self.max_substrate_element);
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return Err(MeshError::NonPositiveMeshSize { mesh_size: s });
         }
         if s > r {
@@ -197,7 +197,7 @@ impl SppGeometry {
     /// Checks the whole SPP configuration (`SPEC.md` section 1).
     pub fn validate(&self) -> Result<SppDiscretisation, MeshError> {
         let (hc, lx) = (self.height_of_contact, self.lateral_overlap);
-        if !(hc > 0.0) || !(lx > 0.0) {
+        if hc.is_nan() || hc <= 0.0 || lx.is_nan() || lx <= 0.0 {
             return Err(MeshError::NoContact {
                 height_of_contact: hc,
                 lateral_overlap: lx,
