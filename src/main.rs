@@ -1,1 +1,3 @@
+mod vtu;
+
 fn main() {}
