@@ -6,7 +6,7 @@
 //!   two-body pillar-on-substrate mesh, with [`MeshError`] for invalid input;
 //! - [`verification`]: [`block`], [`cylinder`], [`cylinder_on_block`],
 //!   [`crossed_cylinders`] for verification problems;
-//! - [`quality`]: [`MeshQuality`], [`quality`](quality::quality), and face
+//! - [`quality`](mod@quality): [`MeshQuality`], [`quality()`], and face
 //!   and volume queries on [`Mesh`];
 //! - `section`, `body`, `grading`, `weld` (crate-private): the 2-D O-grid
 //!   cross-sections, their extrusion and placement, 1-D gradings, and the
