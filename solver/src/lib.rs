@@ -2,5 +2,6 @@
 //! pair (SPP) of the soft-matter tribology paper. Pure computation: no async,
 //! no files, no database. See `ARCHITECTURE.md` at the repository root.
 
+pub mod contact;
 pub mod element;
 pub mod mesh;

@@ -1,0 +1,4 @@
+//! Contact (WIP).
+pub mod dual;
+pub mod projection;
+pub mod surface;
