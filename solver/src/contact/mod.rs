@@ -1,4 +1,5 @@
 //! Contact (WIP).
 pub mod dual;
 pub mod projection;
+pub mod search;
 pub mod surface;

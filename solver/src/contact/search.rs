@@ -1,0 +1,223 @@
+//! Contact search that follows large sliding.
+//!
+//! The master facets are bucketed into a uniform grid (a spatial hash) of
+//! cubic cells of edge h (the largest facet diagonal, mm) in CURRENT
+//! coordinates; each facet is entered into every cell that its bounding box,
+//! inflated by the search distance d = `distance_factor` * h, overlaps. The
+//! grid is rebuilt on every call (O(number of facets)), so a slave point is
+//! found wherever it has slid to. A query looks only at the cell that holds
+//! the point.
+//!
+//! Among the candidate facets of that cell, a projection is valid when the
+//! Newton iteration converged, (xi, eta) lies within `edge_tolerance` outside
+//! [-1, 1]^2 (so a point on a facet edge belongs to both neighbours), the
+//! distance to the facet is at most d, and the facet does not face the same
+//! way as the slave surface (n_s . n_m <= `max_normal_alignment`). The best
+//! valid facet has the smallest |g_N|; near-ties (1e-12 relative) go to the
+//! projection that lies less outside its facet, then to the lower index.
+
+use std::collections::HashMap;
+
+use super::dual::{dot, norm, sub};
+use super::projection::{project_on_facet, FacetProjection};
+use super::surface::{facet_size, ContactSurface};
+
+/// Settings of the contact search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchParams {
+    /// Search distance as a multiple of the largest master facet size.
+    pub distance_factor: f64,
+    /// Accepted excess of |xi|, |eta| over 1 (natural coordinates).
+    pub edge_tolerance: f64,
+    /// Reject master facets with n_s . n_m above this (same-facing).
+    pub max_normal_alignment: f64,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        Self {
+            distance_factor: 1.0,
+            edge_tolerance: 0.05,
+            max_normal_alignment: 0.3,
+        }
+    }
+}
+
+/// Master facets bucketed by a uniform grid in current coordinates.
+#[derive(Clone, Debug)]
+pub struct MasterGrid {
+    cell: f64,
+    search_distance: f64,
+    buckets: HashMap<[i64; 3], Vec<u32>>,
+}
+
+impl MasterGrid {
+    /// Bucket the facets of `master` at current positions `x`.
+    pub fn build(master: &ContactSurface, x: &[[f64; 3]], params: &SearchParams) -> Self {
+        let h = (0..master.n_facets())
+            .map(|f| facet_size(&master.facet_coords(f, x)))
+            .fold(0.0_f64, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let d = params.distance_factor * h;
+        let cell = h.max(d);
+        let mut buckets: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        for f in 0..master.n_facets() {
+            let xf = master.facet_coords(f, x);
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for p in &xf {
+                for i in 0..3 {
+                    lo[i] = lo[i].min(p[i] - d);
+                    hi[i] = hi[i].max(p[i] + d);
+                }
+            }
+            let (a, b) = (key(lo, cell), key(hi, cell));
+            for i in a[0]..=b[0] {
+                for j in a[1]..=b[1] {
+                    for k in a[2]..=b[2] {
+                        buckets.entry([i, j, k]).or_default().push(f as u32);
+                    }
+                }
+            }
+        }
+        Self {
+            cell,
+            search_distance: d,
+            buckets,
+        }
+    }
+
+    /// The search distance d (mm).
+    pub fn search_distance(&self) -> f64 {
+        self.search_distance
+    }
+
+    /// The best master facet for the slave point `p` (with slave outward
+    /// normal `slave_normal`), or `None` if no facet is within reach.
+    pub fn closest(
+        &self,
+        master: &ContactSurface,
+        x: &[[f64; 3]],
+        p: [f64; 3],
+        slave_normal: [f64; 3],
+        params: &SearchParams,
+    ) -> Option<(usize, FacetProjection)> {
+        let cands = self.buckets.get(&key(p, self.cell))?;
+        let mut best: Option<(usize, FacetProjection)> = None;
+        for &f in cands {
+            let f = f as usize;
+            let pr = project_on_facet(&master.facet_coords(f, x), p, None);
+            let valid = pr.converged
+                && pr.outside <= params.edge_tolerance
+                && norm(sub(p, pr.point)) <= self.search_distance
+                && dot(slave_normal, pr.normal) <= params.max_normal_alignment;
+            if !valid {
+                continue;
+            }
+            best = match best {
+                None => Some((f, pr)),
+                Some((bf, bp)) => {
+                    let tie = 1e-12 * self.cell;
+                    let better = pr.gap.abs() < bp.gap.abs() - tie
+                        || (pr.gap.abs() <= bp.gap.abs() + tie
+                            && (pr.outside < bp.outside || (pr.outside == bp.outside && f < bf)));
+                    Some(if better { (f, pr) } else { (bf, bp) })
+                }
+            };
+        }
+        best
+    }
+}
+
+fn key(p: [f64; 3], cell: f64) -> [i64; 3] {
+    p.map(|c| (c / cell).floor() as i64)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A faceted cylinder of radius `r` about the z axis, `nt` facets around
+    /// and `nz` along z in [0, height], outward normals. Facet (i, j) has
+    /// index j * nt + i.
+    pub(crate) fn cylinder(
+        r: f64,
+        height: f64,
+        nt: usize,
+        nz: usize,
+    ) -> (ContactSurface, Vec<[f64; 3]>) {
+        let mut x = Vec::new();
+        for j in 0..=nz {
+            for i in 0..nt {
+                let t = 2.0 * PI * i as f64 / nt as f64;
+                x.push([r * t.cos(), r * t.sin(), height * j as f64 / nz as f64]);
+            }
+        }
+        let n = |i: usize, j: usize| j * nt + i % nt;
+        let mut faces = Vec::new();
+        for j in 0..nz {
+            for i in 0..nt {
+                faces.push([n(i, j), n(i + 1, j), n(i + 1, j + 1), n(i, j + 1)]);
+            }
+        }
+        (ContactSurface { faces }, x)
+    }
+
+    // A point slides inside a 32 x 10 faceted cylinder over 0.9 turns and
+    // most of its height (290 facets crossed in angle and height). The found
+    // facet must be the one whose angular sector and z slab hold the point
+    // (either neighbour within 1e-9 of a boundary), and its gap must equal
+    // the analytic distance to the chord plane to 1e-12 (rounding).
+    #[test]
+    fn search_follows_a_point_sliding_across_a_cylinder() {
+        let (r, height, nt, nz) = (1.5, 3.0, 32, 10);
+        let (master, x) = cylinder(r, height, nt, nz);
+        let params = SearchParams::default();
+        let grid = MasterGrid::build(&master, &x, &params);
+        let dt = 2.0 * PI / nt as f64;
+        let dz = height / nz as f64;
+        let rp = 1.49;
+        let mut seen = std::collections::BTreeSet::new();
+        for s in 0..2000 {
+            let t = 0.01 + 0.9 * 2.0 * PI * s as f64 / 2000.0;
+            let z = 0.05 + 2.9 * s as f64 / 2000.0;
+            let p = [rp * t.cos(), rp * t.sin(), z];
+            let n_s = [-t.cos(), -t.sin(), 0.0];
+            let (f, pr) = grid.closest(&master, &x, p, n_s, &params).expect("a facet");
+            let (i, j) = (f % nt, f / nt);
+            let (ti, zj) = ((t / dt).floor() as usize, (z / dz).floor() as usize);
+            let near_t = ((t / dt) - (t / dt).round()).abs() < 1e-9;
+            let near_z = ((z / dz) - (z / dz).round()).abs() < 1e-9;
+            assert!(i == ti || near_t, "step {s}: facet i {i}, expected {ti}");
+            assert!(j == zj || near_z, "step {s}: facet j {j}, expected {zj}");
+            let mid = (i as f64 + 0.5) * dt;
+            let g = r * (0.5 * dt).cos() - rp * (t - mid).cos();
+            assert!(
+                (pr.gap + g).abs() < 1e-12,
+                "step {s}: gap {} vs {}",
+                pr.gap,
+                -g
+            );
+            seen.insert(f);
+        }
+        assert!(seen.len() > 30, "crossed {} facets", seen.len());
+    }
+
+    // Points far from the surface, or on its back side, find nothing.
+    #[test]
+    fn search_ignores_far_and_same_facing_points() {
+        let (master, x) = cylinder(1.5, 3.0, 32, 10);
+        let params = SearchParams::default();
+        let grid = MasterGrid::build(&master, &x, &params);
+        assert!(grid
+            .closest(&master, &x, [0.0, 0.0, 1.5], [-1.0, 0.0, 0.0], &params)
+            .is_none());
+        assert!(grid
+            .closest(&master, &x, [1.49, 0.0, 1.5], [1.0, 0.0, 0.0], &params)
+            .is_none());
+        assert!(grid
+            .closest(&master, &x, [1.49, 0.0, 1.5], [-1.0, 0.0, 0.0], &params)
+            .is_some());
+    }
+}
