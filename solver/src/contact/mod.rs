@@ -1,7 +1,322 @@
-//! Contact (WIP).
+//! Frictional contact between two deforming bodies: surface-to-surface by
+//! integration points, penalty with augmented-Lagrangian (Uzawa) capability,
+//! Coulomb friction with a return map, large sliding, and exact tangents by
+//! forward-mode automatic differentiation ([`dual`]).
+//!
+//! Units: mm, N, MPa. A [`ContactPair`] integrates the interface laws over
+//! the SLAVE surface (n x n Gauss points per facet, current area) against the
+//! closest points of the MASTER surface. In the symmetric two-half-pass
+//! treatment the caller builds two pairs, each surface once as slave, each
+//! with `weight` = 1/2; forces, areas and tangents of the two pairs add.
+//!
+//! Per Newton iteration: [`evaluate`] (search + kernels) fills a caller-owned
+//! [`ContactAssembly`] with, for every active point, its 8 node numbers
+//! (4 slave-facet nodes, then 4 master-facet nodes), the 24 residual entries
+//! and the 24 x 24 tangent. SIGN CONVENTION: the residual is an INTERNAL
+//! force; it is added to f_int, the force the contact exerts on the nodes is
+//! minus the residual, and the tangent dr/du is added to the stiffness (see
+//! [`kernel`]). After a converged increment, [`commit`] moves the anchors;
+//! for augmented Lagrangian, [`update_multipliers`] performs the Uzawa step
+//! lambda_N <- <lambda_N - eps_N g_N> between converged solves.
+
 pub mod dual;
 pub mod kernel;
 pub mod law;
 pub mod projection;
+pub mod resultants;
 pub mod search;
 pub mod surface;
+
+use rayon::prelude::*;
+
+use dual::{add, scale};
+use kernel::{point_contribution, KernelInput, PointHistory, PointOutput, NDOF};
+use law::{adhesive_range, ContactState, InterfaceLaw};
+use projection::{project_on_facet, FacetProjection};
+use search::{MasterGrid, SearchParams};
+use surface::{facet_normal, facet_point, ContactSurface};
+
+pub use resultants::{resultants, ContactResultants};
+
+/// A material point of the master surface: facet and natural coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MasterPoint {
+    pub facet: usize,
+    pub xi: [f64; 2],
+}
+
+/// Committed history of one slave integration point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointState {
+    /// Stick point (anchor) on the master surface.
+    pub anchor: Option<MasterPoint>,
+    /// Master point touched at the last commit (for the slip increment).
+    pub previous: Option<MasterPoint>,
+    /// Uzawa multiplier lambda_N (MPa).
+    pub lambda_n: f64,
+}
+
+/// Law and search settings of a pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    pub law: InterfaceLaw,
+    pub search: SearchParams,
+}
+
+/// A slave surface in contact with a master surface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactPair {
+    pub slave: ContactSurface,
+    pub master: ContactSurface,
+    /// Weight of this pass (1/2 in a two-half-pass treatment, else 1).
+    pub weight: f64,
+    /// Gauss points per direction on each slave facet (default 2).
+    pub gauss_order: usize,
+    /// Body that owns the slave surface (SPP: 0 bottom, 1 top).
+    pub slave_body: u8,
+    /// Body that owns the master surface.
+    pub master_body: u8,
+}
+
+impl ContactPair {
+    /// A pair with 2 x 2 Gauss points per slave facet.
+    pub fn new(
+        slave: ContactSurface,
+        master: ContactSurface,
+        weight: f64,
+        slave_body: u8,
+        master_body: u8,
+    ) -> Self {
+        Self {
+            slave,
+            master,
+            weight,
+            gauss_order: 2,
+            slave_body,
+            master_body,
+        }
+    }
+    /// Number of slave integration points (length of the state vector).
+    pub fn n_points(&self) -> usize {
+        self.slave.n_points(self.gauss_order)
+    }
+    /// Fresh history for every slave point.
+    pub fn initial_states(&self) -> Vec<PointState> {
+        vec![PointState::default(); self.n_points()]
+    }
+}
+
+/// One active point's contribution, ready to be scattered.
+#[derive(Clone, Copy, Debug)]
+pub struct PointContribution {
+    /// Slave integration point index.
+    pub point: usize,
+    /// Global nodes: 4 slave-facet nodes, then 4 master-facet nodes.
+    pub nodes: [usize; 8],
+    /// Residual (internal-force convention), 3 entries per node.
+    pub residual: [f64; NDOF],
+    /// Row-major tangent d residual_i / d u_j.
+    pub tangent: [f64; NDOF * NDOF],
+    /// Outputs of the point (also copied to [`ContactAssembly::points`]).
+    pub output: PointOutput,
+}
+
+impl Default for PointContribution {
+    fn default() -> Self {
+        Self {
+            point: 0,
+            nodes: [0; 8],
+            residual: [0.0; NDOF],
+            tangent: [0.0; NDOF * NDOF],
+            output: PointOutput::default(),
+        }
+    }
+}
+
+/// Search result and outputs of one slave point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointResult {
+    /// Master facet and projection, `None` if nothing within reach.
+    pub master: Option<(usize, FacetProjection)>,
+    /// Outputs (state `Open` and zero tractions for inactive points).
+    pub output: PointOutput,
+}
+
+/// Caller-owned buffers filled by [`evaluate`]; reused between calls so the
+/// hot path does not allocate once the buffers have grown.
+#[derive(Clone, Debug, Default)]
+pub struct ContactAssembly {
+    /// Contributions of the active points.
+    pub contributions: Vec<PointContribution>,
+    /// Per slave point, indexed like the states.
+    pub points: Vec<PointResult>,
+    active: Vec<usize>,
+}
+
+/// Express a master material point on facet `f` (extrapolating if needed).
+fn on_facet(
+    mp: Option<MasterPoint>,
+    f: usize,
+    master: &ContactSurface,
+    x: &[[f64; 3]],
+) -> Option<[f64; 2]> {
+    let mp = mp?;
+    if mp.facet == f {
+        return Some(mp.xi);
+    }
+    let p = facet_point(&master.facet_coords(mp.facet, x), mp.xi[0], mp.xi[1]);
+    Some(project_on_facet(&master.facet_coords(f, x), p, None).xi)
+}
+
+/// Search and kernels for all slave points of `pair` at current nodal
+/// positions `x` (mm), with committed `states`. Overwrites `out`.
+///
+/// When an anchor lies on another facet than the current contact point, it
+/// is re-expressed on the current facet by projection; the tangent then
+/// treats its natural coordinates as fixed (the only inexact term, small
+/// because it arises only as a point crosses a facet edge).
+pub fn evaluate(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &[PointState],
+    params: &ContactParams,
+    out: &mut ContactAssembly,
+) {
+    assert_eq!(states.len(), pair.n_points(), "one state per slave point");
+    let grid = MasterGrid::build(&pair.master, x, &params.search);
+    let law = &params.law;
+    let order = pair.gauss_order;
+    out.points.resize(pair.n_points(), PointResult::default());
+    out.points.par_iter_mut().enumerate().for_each(|(p, res)| {
+        let (f, xi, _) = pair.slave.integration_point(p, order);
+        let xs = pair.slave.facet_coords(f, x);
+        let (n_s, _) = facet_normal(&xs, xi[0], xi[1]);
+        let x_s = facet_point(&xs, xi[0], xi[1]);
+        let master = grid.closest(&pair.master, x, x_s, n_s, &params.search);
+        let mut output = PointOutput {
+            slave_point: x_s,
+            ..PointOutput::default()
+        };
+        if let Some((_, pr)) = master {
+            output.gap = pr.gap;
+            output.normal = pr.normal;
+            output.master_xi = pr.xi;
+        }
+        *res = PointResult { master, output };
+    });
+    out.active.clear();
+    out.active.extend((0..pair.n_points()).filter(|&p| {
+        out.points[p].master.is_some_and(|(_, pr)| {
+            pr.gap * law.penalty_normal < states[p].lambda_n || pr.gap < adhesive_range(law)
+        })
+    }));
+    out.contributions
+        .resize(out.active.len(), PointContribution::default());
+    let points = &out.points;
+    out.contributions
+        .par_iter_mut()
+        .zip(out.active.par_iter())
+        .for_each(|(c, &p)| {
+            let (sf, sxi, gw) = pair.slave.integration_point(p, order);
+            let (mf, pr) = points[p].master.expect("active points have a master");
+            let st = states[p];
+            let input = KernelInput {
+                slave_nodes: pair.slave.facet_coords(sf, x),
+                master_nodes: pair.master.facet_coords(mf, x),
+                slave_xi: sxi,
+                weight: pair.weight * gw,
+                master_xi_guess: pr.xi,
+                history: PointHistory {
+                    anchor: on_facet(st.anchor, mf, &pair.master, x),
+                    previous: on_facet(st.previous, mf, &pair.master, x),
+                    lambda_n: st.lambda_n,
+                },
+            };
+            c.point = p;
+            let (s, m) = (pair.slave.faces[sf], pair.master.faces[mf]);
+            c.nodes = [s[0], s[1], s[2], s[3], m[0], m[1], m[2], m[3]];
+            c.output = point_contribution(&input, law, &mut c.residual, &mut c.tangent);
+        });
+    for c in &out.contributions {
+        out.points[c.point].output = c.output;
+    }
+}
+
+/// Update the history after a converged increment, from the assembly of the
+/// last [`evaluate`] at the converged positions `x`. A sticking point keeps
+/// its anchor (re-expressed on the current facet); a slipping point's anchor
+/// moves to the projection of x_s + t_T / eps_T, so the elastic tangential
+/// gap equals the allowed one; an open point within reach anchors at its
+/// current closest point; a point out of reach forgets its history.
+pub fn commit(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &mut [PointState],
+    params: &ContactParams,
+    assembly: &ContactAssembly,
+) {
+    let eps_t = params.law.penalty_tangential;
+    states
+        .par_iter_mut()
+        .zip(assembly.points.par_iter())
+        .for_each(|(st, res)| {
+            let Some((f, _)) = res.master else {
+                *st = PointState::default();
+                return;
+            };
+            let o = &res.output;
+            let here = MasterPoint {
+                facet: f,
+                xi: o.master_xi,
+            };
+            let anchor = match (o.state, st.anchor) {
+                (ContactState::Stick, Some(_)) => {
+                    on_facet(st.anchor, f, &pair.master, x).map(|xi| MasterPoint { facet: f, xi })
+                }
+                (ContactState::Slip, _) if eps_t > 0.0 => {
+                    let target = add(o.slave_point, scale(1.0 / eps_t, o.tangential_traction));
+                    let xi = project_on_facet(
+                        &pair.master.facet_coords(f, x),
+                        target,
+                        Some(o.master_xi),
+                    )
+                    .xi;
+                    Some(MasterPoint { facet: f, xi })
+                }
+                _ => Some(here),
+            };
+            st.anchor = anchor;
+            st.previous = Some(here);
+        });
+}
+
+/// Uzawa update lambda_N <- <lambda_N - eps_N g_N> = p for every point, from
+/// the last [`evaluate`]. Returns the largest change (MPa), a convergence
+/// measure for the augmentation loop.
+pub fn update_multipliers(states: &mut [PointState], assembly: &ContactAssembly) -> f64 {
+    let mut change: f64 = 0.0;
+    for (st, res) in states.iter_mut().zip(&assembly.points) {
+        let new = if res.master.is_some() {
+            res.output.pressure
+        } else {
+            0.0
+        };
+        change = change.max((new - st.lambda_n).abs());
+        st.lambda_n = new;
+    }
+    change
+}
+
+/// Largest penetration -g_N (mm) over the points in contact, for reporting
+/// the penetration that the penalty leaves.
+pub fn max_penetration(assembly: &ContactAssembly) -> f64 {
+    assembly
+        .points
+        .iter()
+        .filter(|r| r.output.pressure > 0.0)
+        .map(|r| -r.output.gap)
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,234 @@
+//! Tests of the pair-level functions: patch test, resultants, commit.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::dual::{cross, norm, sub};
+use super::law::{ContactState, InterfaceLaw};
+use super::search::SearchParams;
+use super::surface::ContactSurface;
+use super::*;
+
+/// A flat nx x ny grid of facets on [x0, x0+lx] x [y0, y0+ly] at height z,
+/// outward normal +z (`up`) or -z; interior nodes moved in-plane by up to
+/// `jitter` (the facets stay flat). Nodes are appended to `x`.
+#[allow(clippy::too_many_arguments)]
+fn flat_grid(
+    x: &mut Vec<[f64; 3]>,
+    origin: [f64; 2],
+    size: [f64; 2],
+    n: [usize; 2],
+    z: f64,
+    up: bool,
+    jitter: f64,
+    rng: &mut ChaCha8Rng,
+) -> ContactSurface {
+    let base = x.len();
+    for j in 0..=n[1] {
+        for i in 0..=n[0] {
+            let mut p = [
+                origin[0] + size[0] * i as f64 / n[0] as f64,
+                origin[1] + size[1] * j as f64 / n[1] as f64,
+                z,
+            ];
+            if i > 0 && i < n[0] && j > 0 && j < n[1] {
+                p[0] += jitter * rng.random_range(-1.0..1.0);
+                p[1] += jitter * rng.random_range(-1.0..1.0);
+            }
+            x.push(p);
+        }
+    }
+    let id = |i: usize, j: usize| base + j * (n[0] + 1) + i;
+    let mut faces = Vec::new();
+    for j in 0..n[1] {
+        for i in 0..n[0] {
+            faces.push(if up {
+                [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]
+            } else {
+                [id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)]
+            });
+        }
+    }
+    ContactSurface { faces }
+}
+
+fn params(mu: f64) -> ContactParams {
+    ContactParams {
+        law: InterfaceLaw {
+            penalty_normal: 100.0,
+            penalty_tangential: 20.0,
+            friction_coefficient: mu,
+            shear_strength: 0.0,
+            adhesion: None,
+        },
+        search: SearchParams::default(),
+    }
+}
+
+// Patch test: flat non-matching surfaces (master 5 x 4 facets of 0.4 mm,
+// slave 3 x 3 jittered facets, offset) with uniform penetration g. The
+// pressure is uniform and 2 x 2 Gauss integrates the flat bilinear facets
+// exactly, so force = eps_N g A and zero moment hold to rounding: 1e-10.
+#[test]
+fn patch_test_transmits_a_uniform_pressure_between_non_matching_surfaces() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut x = Vec::new();
+    let master = flat_grid(
+        &mut x,
+        [0.0, 0.0],
+        [2.0, 1.6],
+        [5, 4],
+        0.0,
+        true,
+        0.0,
+        &mut rng,
+    );
+    let g = 0.004;
+    let slave = flat_grid(
+        &mut x,
+        [0.35, 0.3],
+        [1.2, 1.0],
+        [3, 3],
+        -g,
+        false,
+        0.08,
+        &mut rng,
+    );
+    let pair = ContactPair::new(slave, master, 1.0, 1, 0);
+    let prm = params(0.4);
+    let states = pair.initial_states();
+    let mut asm = ContactAssembly::default();
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    let f = prm.law.penalty_normal * g * 1.2;
+    assert_eq!(asm.contributions.len(), pair.n_points());
+    let (mut slave_f, mut master_f, mut moment) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let c = [0.95, 0.8, 0.0];
+    for pc in &asm.contributions {
+        for a in 0..8 {
+            let fa = [0, 1, 2].map(|i| -pc.residual[3 * a + i]);
+            let sum = if a < 4 { &mut slave_f } else { &mut master_f };
+            for i in 0..3 {
+                sum[i] += fa[i];
+            }
+            if a >= 4 {
+                let m = cross(sub(x[pc.nodes[a]], c), fa);
+                for i in 0..3 {
+                    moment[i] += m[i];
+                }
+            }
+        }
+    }
+    let e_slave = norm(sub(slave_f, [0.0, 0.0, f])) / f;
+    let e_master = norm(sub(master_f, [0.0, 0.0, -f])) / f;
+    let e_moment = norm(moment) / f;
+    println!(
+        "patch: force errors {e_slave:.1e} (slave) {e_master:.1e} (master), moment {e_moment:.1e}"
+    );
+    assert!(e_slave < 1e-10 && e_master < 1e-10 && e_moment < 1e-10);
+    let r = resultants(&pair, &asm, 0);
+    assert!((r.contact_normal_force() - f).abs() < 1e-10 * f);
+    assert!(r.contact_shear_force() < 1e-12 * f);
+    assert!((r.area - 1.2).abs() < 1e-10 * 1.2);
+    assert!((max_penetration(&asm) - g).abs() < 1e-12);
+}
+
+/// Three separate 0.5 x 0.5 slave facets over a flat master: A presses by
+/// 0.01 mm, B by 0.001 mm, C hovers 0.01 mm above (open, within reach).
+fn three_patches() -> (ContactPair, Vec<[f64; 3]>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut x = Vec::new();
+    let master = flat_grid(
+        &mut x,
+        [0.0, 0.0],
+        [3.0, 2.0],
+        [6, 4],
+        0.0,
+        true,
+        0.0,
+        &mut rng,
+    );
+    let mut faces = Vec::new();
+    for (o, z) in [
+        ([0.5, 0.5], -0.01),
+        ([1.5, 0.5], -0.001),
+        ([1.0, 1.2], 0.01),
+    ] {
+        faces.extend(flat_grid(&mut x, o, [0.5, 0.5], [1, 1], z, false, 0.0, &mut rng).faces);
+    }
+    (
+        ContactPair::new(ContactSurface { faces }, master, 1.0, 1, 0),
+        x,
+    )
+}
+
+// Resultants on a synthetic configuration: slave moved by s = 0.005 mm in
+// +x after a commit. A sticks (eps_T s = 0.1 < mu p = 0.4), B slips
+// (0.1 > 0.04), C is open. Expected sums follow by hand; rounding: 1e-12.
+#[test]
+fn resultants_sum_forces_area_and_stick_fraction_on_a_chosen_body() {
+    let (pair, x0) = three_patches();
+    let prm = params(0.4);
+    let mut states = pair.initial_states();
+    let mut asm = ContactAssembly::default();
+    evaluate(&pair, &x0, &states, &prm, &mut asm);
+    commit(&pair, &x0, &mut states, &prm, &asm);
+    let s = 0.005;
+    let n_master = 35;
+    let mut x = x0.clone();
+    x.iter_mut().skip(n_master).for_each(|p| p[0] += s);
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    let top = resultants(&pair, &asm, 1);
+    let (cn, cs) = (100.0 * 0.011 * 0.25, (0.1 + 0.04) * 0.25);
+    assert!(norm(sub(top.normal_force, [0.0, 0.0, cn])) < 1e-12 * cn);
+    assert!(norm(sub(top.tangential_force, [-cs, 0.0, 0.0])) < 1e-12 * cs);
+    assert!((top.area - 0.5).abs() < 1e-12);
+    assert_eq!((top.active_points, top.stick_points), (8, 4));
+    assert_eq!(top.stick_fraction(), 0.5);
+    let bottom = resultants(&pair, &asm, 0);
+    assert!(norm(sub(bottom.normal_force, [0.0, 0.0, -cn])) < 1e-12 * cn);
+    assert!(norm(sub(bottom.tangential_force, [cs, 0.0, 0.0])) < 1e-12 * cs);
+    let both = top + bottom;
+    assert!(norm(both.normal_force) < 1e-12 * cn && both.active_points == 16);
+    for (p, res) in asm.points.iter().enumerate() {
+        let expected = [ContactState::Stick, ContactState::Slip, ContactState::Open][p / 4];
+        assert_eq!(res.output.state, expected, "point {p}");
+        if p < 8 {
+            assert!(norm(sub(res.output.slip_increment, [s, 0.0, 0.0])) < 1e-12);
+        }
+    }
+}
+
+// Commit: a slipping point's anchor moves so that the elastic gap equals the
+// allowed one, so re-evaluating at the same positions gives the same
+// traction with |t_trial| = mu p; a sticking anchor does not move. 1e-12.
+#[test]
+fn commit_moves_slipping_anchors_to_the_elastic_limit() {
+    let (pair, x0) = three_patches();
+    let prm = params(0.4);
+    let mut states = pair.initial_states();
+    let mut asm = ContactAssembly::default();
+    evaluate(&pair, &x0, &states, &prm, &mut asm);
+    commit(&pair, &x0, &mut states, &prm, &asm);
+    let mut x = x0.clone();
+    x.iter_mut().skip(35).for_each(|p| p[0] += 0.005);
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    let before: Vec<PointResult> = asm.points.clone();
+    let old = states.clone();
+    commit(&pair, &x, &mut states, &prm, &asm);
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    for p in 0..8 {
+        let (b, a) = (&before[p].output, &asm.points[p].output);
+        assert!(norm(sub(a.tangential_traction, b.tangential_traction)) < 1e-12);
+        assert!(norm(a.slip_increment) < 1e-12);
+        if p < 4 {
+            assert_eq!(states[p].anchor, old[p].anchor);
+        } else {
+            let limit = 0.4 * a.pressure;
+            assert!((norm(a.tangential_traction) - limit).abs() < 1e-12 * limit);
+        }
+    }
+    // Uzawa: the multipliers take the pressures; C stays at zero.
+    let change = update_multipliers(&mut states, &asm);
+    assert!((change - 1.0).abs() < 1e-12);
+    assert!((states[0].lambda_n - 1.0).abs() < 1e-12 && states[8].lambda_n == 0.0);
+}
