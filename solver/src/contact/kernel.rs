@@ -31,7 +31,7 @@
 //! master facet (the caller re-expresses it when the contact point has moved
 //! to another facet); x_a = x_m(xi_a) moves with the master nodes.
 
-use super::dual::{dot, lift, scale, sub, tangential_part, vals, Dual, Real, V3};
+use super::dual::{dot, scale, sub, tangential_part, vals, Dual, Real, V3};
 use super::law::{
     adhesive_traction, compressive_pressure, friction_return_map, ContactState, InterfaceLaw,
 };
@@ -170,13 +170,8 @@ pub fn point_contribution(
     let ns = facet_shape(s0, s1);
     let nm = facet_shape(xi[0], xi[1]);
     let wt = scale(w, t);
-    let zero = lift::<D>([0.0; 3]);
     for a in 0..4 {
-        let rs = if ns[a].v == 0.0 {
-            zero
-        } else {
-            scale(-ns[a], wt)
-        };
+        let rs = scale(-ns[a], wt);
         let rm = scale(nm[a], wt);
         for i in 0..3 {
             for (k, r) in [(3 * a + i, rs[i]), (12 + 3 * a + i, rm[i])] {

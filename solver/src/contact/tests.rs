@@ -232,3 +232,84 @@ fn commit_moves_slipping_anchors_to_the_elastic_limit() {
     assert!((change - 1.0).abs() < 1e-12);
     assert!((states[0].lambda_n - 1.0).abs() < 1e-12 && states[8].lambda_n == 0.0);
 }
+
+/// Dense global residual and tangent of a pair (test helper).
+fn assemble(asm: &ContactAssembly, n_dofs: usize) -> (Vec<f64>, Vec<f64>) {
+    let (mut r, mut k) = (vec![0.0; n_dofs], vec![0.0; n_dofs * n_dofs]);
+    for c in &asm.contributions {
+        for a in 0..24 {
+            let ga = 3 * c.nodes[a / 3] + a % 3;
+            r[ga] += c.residual[a];
+            for b in 0..24 {
+                let gb = 3 * c.nodes[b / 3] + b % 3;
+                k[ga * n_dofs + gb] += c.tangent[a * 24 + b];
+            }
+        }
+    }
+    (r, k)
+}
+
+// Global consistency: a curved slave patch pressed into a faceted cylinder,
+// committed, then slid 0.05 mm along the axis (stick and slip mixed). The
+// assembled tangent matches central differences (h = 1e-7) of the
+// assembled residual over all dofs, relative Frobenius error below 1e-6
+// (rounding ~1e-9, as in the kernel checks); states must not change.
+#[test]
+fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
+    let (master, mut x) = super::search::tests::cylinder(1.5, 3.0, 16, 4);
+    let n_master = x.len();
+    let (nt, nz, r) = (3, 3, 1.46);
+    for j in 0..=nz {
+        for i in 0..=nt {
+            let t = -0.3 + 0.6 * i as f64 / nt as f64;
+            x.push([r * t.cos(), r * t.sin(), 1.0 + j as f64 / nz as f64]);
+        }
+    }
+    let id = |i: usize, j: usize| n_master + j * (nt + 1) + i;
+    let mut faces = Vec::new();
+    for j in 0..nz {
+        for i in 0..nt {
+            // Outward normal towards the cylinder axis (-radial).
+            faces.push([id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)]);
+        }
+    }
+    let pair = ContactPair::new(ContactSurface { faces }, master, 0.5, 1, 0);
+    let prm = params(0.4);
+    let mut states = pair.initial_states();
+    let mut asm = ContactAssembly::default();
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    commit(&pair, &x, &mut states, &prm, &asm);
+    x.iter_mut().skip(n_master).for_each(|p| p[2] += 0.05);
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    let st: Vec<ContactState> = asm.points.iter().map(|p| p.output.state).collect();
+    let n_stick = st.iter().filter(|s| **s == ContactState::Stick).count();
+    let n_slip = st.iter().filter(|s| **s == ContactState::Slip).count();
+    assert!(n_stick > 0 && n_slip > 0, "stick {n_stick}, slip {n_slip}");
+    let n = 3 * x.len();
+    let (_, k) = assemble(&asm, n);
+    let h = 1e-7;
+    let (mut num, mut den) = (0.0, 0.0);
+    let mut tmp = ContactAssembly::default();
+    for j in 0..n {
+        let mut rr = [vec![], vec![]];
+        for (s, out) in [h, -h].into_iter().zip(rr.iter_mut()) {
+            let mut xp = x.clone();
+            xp[j / 3][j % 3] += s;
+            evaluate(&pair, &xp, &states, &prm, &mut tmp);
+            assert!(tmp
+                .points
+                .iter()
+                .map(|p| p.output.state)
+                .eq(st.iter().copied()));
+            *out = assemble(&tmp, n).0;
+        }
+        for i in 0..n {
+            let fd = (rr[0][i] - rr[1][i]) / (2.0 * h);
+            num += (fd - k[i * n + j]).powi(2);
+            den += k[i * n + j].powi(2);
+        }
+    }
+    let e = (num / den).sqrt();
+    println!("cylinder: stick {n_stick} slip {n_slip}, assembled tangent error {e:.2e}");
+    assert!(e < 1e-6, "{e}");
+}
