@@ -3,6 +3,7 @@
 //! no files, no database. See `ARCHITECTURE.md` at the repository root.
 
 pub mod assembly;
+pub mod contact;
 pub mod element;
 pub mod linalg;
 pub mod material;

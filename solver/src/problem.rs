@@ -41,6 +41,7 @@ pub struct SolidProblem<M> {
     f_int: Vec<f64>,
     lambda: f64,
     force_scale: f64,
+    round_off: f64,
 }
 
 impl<M: Hyperelastic> SolidProblem<M> {
@@ -70,6 +71,7 @@ impl<M: Hyperelastic> SolidProblem<M> {
             f_int: vec![0.0; n_dofs],
             lambda: 0.0,
             force_scale: 0.0,
+            round_off: 0.0,
         }
     }
 
@@ -150,7 +152,7 @@ impl<M: Hyperelastic> IncrementalSystem for SolidProblem<M> {
         let mut full = std::mem::take(&mut self.u_full);
         self.full_displacement(lambda, u, &mut full);
         self.u_full = full;
-        self.assembler.assemble(
+        let (_, round_off) = self.assembler.assemble(
             &self.mesh,
             &self.material,
             self.formulation,
@@ -172,6 +174,7 @@ impl<M: Hyperelastic> IncrementalSystem for SolidProblem<M> {
             }
         }
         self.force_scale = load2.sqrt().max(react2.sqrt());
+        self.round_off = round_off;
         Ok(())
     }
 
@@ -181,5 +184,9 @@ impl<M: Hyperelastic> IncrementalSystem for SolidProblem<M> {
 
     fn force_scale(&self) -> f64 {
         self.force_scale
+    }
+
+    fn round_off_force(&self) -> f64 {
+        self.round_off
     }
 }

@@ -30,6 +30,9 @@ pub struct SolidAssembler {
     /// its 24 x 24 matrix, or NONE where a dof is prescribed.
     positions: Vec<[u32; 576]>,
     colors: Vec<Vec<usize>>,
+    /// Reference volume^(2/3) of each element (mm^2): times the bulk modulus,
+    /// the force that a unit volumetric strain error makes.
+    area_scale: Vec<f64>,
 }
 
 /// Builds the free-dof pattern coupling every pair of nodes that share one of
@@ -125,11 +128,15 @@ impl SolidAssembler {
             })
             .collect();
         let colors = color_elements(n_nodes, &mesh.elements);
+        let area_scale = (0..mesh.n_elements())
+            .map(|e| mesh.element_volume(e).abs().powf(2.0 / 3.0))
+            .collect();
         SolidAssembler {
             dofs,
             pattern,
             positions,
             colors,
+            area_scale,
         }
     }
 
@@ -139,7 +146,10 @@ impl SolidAssembler {
 
     /// Assembles the internal force `f_int` (length 3 n_nodes, overwritten)
     /// and, when given, the tangent values (overwritten) at the full
-    /// displacement vector `u`; returns the stored energy (N mm).
+    /// displacement vector `u`; returns the stored energy (N mm) and an
+    /// estimate of the round-off in the assembled forces (N): eps times the
+    /// root-sum-square over elements of |r_e| and K V_e^(2/3) (the pressure
+    /// K (theta - 1) carries the round-off of theta, amplified by K).
     pub fn assemble<M: Hyperelastic>(
         &self,
         mesh: &Mesh,
@@ -148,7 +158,7 @@ impl SolidAssembler {
         u: &[f64],
         f_int: &mut [f64],
         tangent: Option<&mut CscMatrix>,
-    ) -> Result<f64, AssemblyError> {
+    ) -> Result<(f64, f64), AssemblyError> {
         f_int.fill(0.0);
         let want_k = tangent.is_some();
         let k_ptr = match tangent {
@@ -160,7 +170,7 @@ impl SolidAssembler {
             None => SharedMut(std::ptr::null_mut()),
         };
         let f_ptr = SharedMut(f_int.as_mut_ptr());
-        let mut energy = 0.0;
+        let (mut energy, mut force2) = (0.0, 0.0);
         for color in &self.colors {
             let e = color
                 .par_iter()
@@ -191,11 +201,13 @@ impl SolidAssembler {
                             }
                         }
                     }
-                    Ok(energy)
+                    let k_scale = material.bulk_modulus() * self.area_scale[el];
+                    Ok((energy, r.iter().map(|v| v * v).sum::<f64>() + k_scale * k_scale))
                 })
-                .try_reduce(|| 0.0, |a, b| Ok(a + b))?;
-            energy += e;
+                .try_reduce(|| (0.0, 0.0), |a, b| Ok((a.0 + b.0, a.1 + b.1)))?;
+            energy += e.0;
+            force2 += e.1;
         }
-        Ok(energy)
+        Ok((energy, 2.0 * f64::EPSILON * force2.sqrt()))
     }
 }

@@ -50,6 +50,12 @@ pub trait IncrementalSystem {
     /// evaluated: the largest of external loads and reactions.
     fn force_scale(&self) -> f64;
 
+    /// The residual norm (N) below which round-off makes further iterations
+    /// meaningless at the state last evaluated.
+    fn round_off_force(&self) -> f64 {
+        0.0
+    }
+
     /// Called once an increment converged at (lambda, u): update history.
     fn commit(&mut self, _lambda: f64, _u: &[f64]) {}
 }

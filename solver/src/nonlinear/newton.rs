@@ -1,9 +1,11 @@
-//! Newton-Raphson at a fixed load factor, with a backtracking line search on
-//! the residual norm.
+//! Newton-Raphson at a fixed load factor, with a line search on the
+//! directional derivative du . r (the energy slope, for hyperelasticity).
 //!
 //! Converged when ||r|| <= force_tolerance * max(force scale, ||r_0||_floor)
 //! + absolute_force_tolerance and |du . r| <= energy_tolerance * |du_0 . r_0|
 //! (the energy test is waived once ||r|| is below 1e-3 of the force bound).
+//! The force bound never falls below the system's round-off estimate, so a
+//! tolerance tighter than the arithmetic allows cannot stall the solve.
 
 use super::{EvaluationError, IncrementalSystem, Timings};
 use crate::linalg::{CscMatrix, LinearSolver};
@@ -87,8 +89,8 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
     let mut energy0 = None;
     loop {
         out.residual_history.push(r_norm);
-        let force_bound = settings.force_tolerance * system.force_scale().max(f64::MIN_POSITIVE)
-            + settings.absolute_force_tolerance;
+        let force_bound = (settings.force_tolerance * system.force_scale() + settings.absolute_force_tolerance)
+            .max(system.round_off_force());
         let energy_ok = match (energy0, out.energy_history.last()) {
             (Some(e0), Some(&e)) => e <= settings.energy_tolerance * e0,
             _ => false,
@@ -127,10 +129,11 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
         energy0.get_or_insert(energy);
         out.iterations += 1;
 
-        // Line search on ||r||: the full step unless it fails or does not
-        // reduce the residual; then backtrack by quadratic interpolation of
-        // ||r||^2. The tangent is assembled with each trial, so the accepted
-        // trial's tangent is ready for the next iteration.
+        // Line search on the directional derivative s(alpha) = du . r(u +
+        // alpha du) (for a potential, the slope of the energy along du): the
+        // full step unless the element map fails or |s(1)| > 0.9 |s(0)|; then
+        // the secant root of s, at least a tenth and at most half the step.
+        let s0 = -energy;
         let mut alpha = 1.0;
         let mut accepted = None;
         for attempt in 0..=settings.line_search_steps {
@@ -140,24 +143,26 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             let t = Instant::now();
             let eval = system.evaluate(lambda, &trial, &mut r_trial, Some(tangent));
             out.timings.assembly += t.elapsed();
-            let phi = match eval {
-                Ok(()) => norm(&r_trial),
-                Err(EvaluationError::InvertedElement { .. }) => f64::INFINITY,
+            let s_alpha = match eval {
+                Ok(()) => du.iter().zip(&r_trial).map(|(a, b)| a * b).sum::<f64>(),
+                Err(EvaluationError::InvertedElement { .. }) => f64::NAN,
                 Err(e) => {
                     out.failure = Some(e.to_string());
                     return out;
                 }
             };
-            if phi < r_norm || (settings.line_search_steps == 0 && phi.is_finite()) {
+            let phi = norm(&r_trial);
+            let ok = s_alpha.is_finite() && phi.is_finite();
+            if ok && (s_alpha.abs() <= 0.9 * s0.abs() || phi < r_norm || settings.line_search_steps == 0) {
                 accepted = Some(phi);
                 break;
             }
             if attempt == settings.line_search_steps {
                 break;
             }
-            alpha = if phi.is_finite() {
-                let (p0, p1) = (r_norm * r_norm, phi * phi);
-                (alpha * alpha * p0 / (p1 + p0 * (2.0 * alpha - 1.0))).clamp(0.1 * alpha, 0.5 * alpha)
+            // s is linear in alpha near the root: s(a) ~ s0 + (s(alpha) - s0) a / alpha.
+            alpha = if ok && s_alpha != s0 {
+                (alpha * s0 / (s0 - s_alpha)).clamp(0.1 * alpha, 0.5 * alpha)
             } else {
                 0.5 * alpha
             };

@@ -1,0 +1,8 @@
+//! Verification of the solver core against the analytic references of
+//! `SPEC.md` section 7. One test binary, one module per reference.
+
+mod common;
+mod locking;
+mod newton;
+mod pillar;
+mod uniaxial;
