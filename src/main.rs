@@ -1,3 +1,29 @@
+//! `spp`: single-pillar-pair contact simulations. The command-line front end;
+//! all numerics live in the `spp-solver` crate.
+
+mod cli;
 mod vtu;
 
-fn main() {}
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "spp", version, about = "Single-pillar-pair contact simulations of soft PDMS pillars")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build the two-body SPP mesh, report its size and quality, write VTK.
+    Mesh(cli::mesh::MeshArgs),
+    /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
+    BenchNewton(cli::bench::BenchArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Mesh(args) => cli::mesh::run(args),
+        Command::BenchNewton(args) => cli::bench::run(args),
+    }
+}

@@ -4,8 +4,6 @@
 //! the node order of `spp_solver::mesh`), cell data `body` (0 = bottom,
 //! 1 = top), and any number of point vector fields (e.g. `displacement` in
 //! mm, which ParaView's "Warp By Vector" applies to the geometry).
-// The CLI does not write results yet; the writer is exercised by its test.
-#![allow(dead_code)]
 
 use spp_solver::mesh::Mesh;
 use std::io::{self, Write};

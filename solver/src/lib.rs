@@ -10,3 +10,4 @@ pub mod material;
 pub mod mesh;
 pub mod nonlinear;
 pub mod problem;
+pub mod spp;

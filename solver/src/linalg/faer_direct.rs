@@ -1,7 +1,10 @@
 //! Direct solvers on faer's sparse factorizations.
 //!
-//! * [`SparseLdlt`]: symmetric LDL^T (supernodal, AMD ordering) for the
-//!   symmetric tangents of hyperelasticity; only the lower triangle is read.
+//! * [`SparseCholesky`]: symmetric factorization (supernodal, AMD ordering) for
+//!   the symmetric tangents of hyperelasticity; only the lower triangle is
+//!   read. It tries Cholesky LL^T first (the tangent is positive definite
+//!   away from instabilities, and LL^T is the faster kernel) and falls back to
+//!   LDL^T without pivoting when a pivot is not positive.
 //! * [`SparseLu`]: LU with partial pivoting (COLAMD) for the unsymmetric
 //!   tangents that friction produces.
 //!
@@ -12,7 +15,8 @@
 use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -35,32 +39,43 @@ fn rhs_mat(rhs: &mut [f64]) -> MatMut<'_, f64> {
     MatMut::from_column_major_slice_mut(rhs, n, 1)
 }
 
-/// Sparse symmetric LDL^T.
-pub struct SparseLdlt {
+/// Which symmetric factorization holds the current values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Symmetric {
+    None,
+    Llt,
+    Ldlt,
+}
+
+/// Sparse symmetric LL^T, or LDL^T when the matrix is not positive definite.
+pub struct SparseCholesky {
     threads: usize,
     pattern: Option<Arc<CscPattern>>,
     symbolic: Option<SymbolicCholesky<usize>>,
     l_values: Vec<f64>,
     scratch: MemBuffer,
-    factorized: bool,
+    factorized: Symmetric,
+    /// Numeric factorizations that needed the LDL^T fallback.
+    pub indefinite_count: usize,
 }
 
-impl SparseLdlt {
+impl SparseCholesky {
     pub fn new(threads: usize) -> Self {
-        SparseLdlt {
+        SparseCholesky {
             threads,
             pattern: None,
             symbolic: None,
             l_values: Vec::new(),
             scratch: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
-            factorized: false,
+            factorized: Symmetric::None,
+            indefinite_count: 0,
         }
     }
 }
 
-impl LinearSolver for SparseLdlt {
+impl LinearSolver for SparseCholesky {
     fn name(&self) -> &'static str {
-        "ldlt"
+        "cholesky"
     }
 
     fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
@@ -73,12 +88,13 @@ impl LinearSolver for SparseLdlt {
         let par = par(self.threads);
         let req = sym
             .factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+            .or(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
             .or(sym.solve_in_place_scratch::<f64>(1, par));
         self.scratch = MemBuffer::try_new(req).map_err(|_| LinearSolverError::OutOfMemory { n })?;
         self.l_values = vec![0.0; sym.len_val()];
         self.symbolic = Some(sym);
         self.pattern = Some(pattern.clone());
-        self.factorized = false;
+        self.factorized = Symmetric::None;
         Ok(())
     }
 
@@ -87,7 +103,21 @@ impl LinearSolver for SparseLdlt {
         let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
         let p = &matrix.pattern;
         let a = SparseColMatRef::new(symbolic(p), &matrix.values);
-        self.factorized = false;
+        self.factorized = Symmetric::None;
+        let llt = sym.factorize_numeric_llt::<f64>(
+            &mut self.l_values,
+            a,
+            Side::Lower,
+            LltRegularization::default(),
+            par(self.threads),
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        );
+        if llt.is_ok() {
+            self.factorized = Symmetric::Llt;
+            return Ok(());
+        }
+        self.indefinite_count += 1;
         sym.factorize_numeric_ldlt::<f64>(
             &mut self.l_values,
             a,
@@ -102,21 +132,22 @@ impl LinearSolver for SparseLdlt {
         if !self.l_values.iter().all(|v| v.is_finite()) {
             return Err(LinearSolverError::Singular { n: p.n, solver: "ldlt" });
         }
-        self.factorized = true;
+        self.factorized = Symmetric::Ldlt;
         Ok(())
     }
 
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
         let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
-        if !self.factorized {
-            return Err(LinearSolverError::NotAnalyzed);
+        let (par, stack) = (par(self.threads), MemStack::new(&mut self.scratch));
+        match self.factorized {
+            Symmetric::None => return Err(LinearSolverError::NotAnalyzed),
+            Symmetric::Llt => {
+                LltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack)
+            }
+            Symmetric::Ldlt => {
+                LdltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack)
+            }
         }
-        LdltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(
-            Conj::No,
-            rhs_mat(rhs),
-            par(self.threads),
-            MemStack::new(&mut self.scratch),
-        );
         Ok(())
     }
 }
@@ -232,7 +263,7 @@ mod tests {
     fn ldlt_and_lu_solve_and_reuse_the_symbolic_factorization() {
         let m = tridiagonal(200, 0.0);
         for threads in [1, 2] {
-            let mut ldlt = SparseLdlt::new(threads);
+            let mut ldlt = SparseCholesky::new(threads);
             check(&mut ldlt, &m);
             // Same pattern, new values: no new analysis, still exact.
             let mut m2 = m.clone();
@@ -241,5 +272,18 @@ mod tests {
         }
         let mut lu = SparseLu::new(1);
         check(&mut lu, &tridiagonal(200, 0.3));
+    }
+
+    #[test]
+    fn indefinite_symmetric_matrices_fall_back_to_ldlt() {
+        let mut m = tridiagonal(50, 0.0);
+        // Flip the sign of one diagonal entry far enough to lose definiteness.
+        let k = m.pattern.position(10, 10).unwrap();
+        m.values[k] = -2.5;
+        let mut s = SparseCholesky::new(1);
+        check(&mut s, &m);
+        assert_eq!(s.indefinite_count, 1);
+        check(&mut s, &tridiagonal(50, 0.0));
+        assert_eq!(s.indefinite_count, 1, "an SPD matrix takes the Cholesky path");
     }
 }

@@ -7,7 +7,7 @@
 mod faer_direct;
 mod pattern;
 
-pub use faer_direct::{SparseLdlt, SparseLu};
+pub use faer_direct::{SparseCholesky, SparseLu};
 pub use pattern::CscPattern;
 
 use std::sync::Arc;

@@ -36,3 +36,64 @@ impl CscPattern {
         self.row_idx[a..b].binary_search(&row).ok().map(|k| a + k)
     }
 }
+
+impl CscPattern {
+    /// The union of this pattern with extra entries `(row, col)`; returns the
+    /// new pattern and, for each entry of `self`, its index in the union.
+    pub fn union_with(&self, extra: &mut Vec<(usize, usize)>) -> (CscPattern, Vec<usize>) {
+        extra.sort_unstable_by_key(|&(r, c)| (c, r));
+        extra.dedup();
+        let mut col_ptr = Vec::with_capacity(self.n + 1);
+        let mut row_idx = Vec::with_capacity(self.nnz() + extra.len());
+        let mut map = vec![0usize; self.nnz()];
+        col_ptr.push(0);
+        let mut e = 0;
+        for c in 0..self.n {
+            let (mut k, end) = (self.col_ptr[c], self.col_ptr[c + 1]);
+            loop {
+                let extra_row = (e < extra.len() && extra[e].1 == c).then(|| extra[e].0);
+                match (k < end, extra_row) {
+                    (false, None) => break,
+                    (true, Some(r)) if r == self.row_idx[k] => {
+                        e += 1;
+                    }
+                    (true, Some(r)) if r < self.row_idx[k] => {
+                        row_idx.push(r);
+                        e += 1;
+                    }
+                    (true, _) => {
+                        map[k] = row_idx.len();
+                        row_idx.push(self.row_idx[k]);
+                        k += 1;
+                    }
+                    (false, Some(r)) => {
+                        row_idx.push(r);
+                        e += 1;
+                    }
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        (CscPattern { n: self.n, col_ptr, row_idx }, map)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn union_merges_sorted_and_maps_old_entries() {
+        let p = CscPattern::from_columns(vec![vec![0, 2], vec![1], vec![0, 2]]);
+        let mut extra = vec![(1, 0), (2, 0), (0, 1), (2, 1), (1, 1)];
+        let (u, map) = p.union_with(&mut extra);
+        assert_eq!(u.col_ptr, vec![0, 3, 6, 8]);
+        assert_eq!(u.row_idx, vec![0, 1, 2, 0, 1, 2, 0, 2]);
+        for c in 0..3 {
+            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                assert_eq!(u.row_idx[map[k]], p.row_idx[k]);
+                assert_eq!(u.position(p.row_idx[k], c), Some(map[k]));
+            }
+        }
+    }
+}

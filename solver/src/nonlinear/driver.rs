@@ -126,8 +126,10 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
         }
         let control = observer.increment(system, &u, &report);
         reports.push(report);
-        if control == Control::Cancel {
-            return Err(SolveError::Cancelled { load_factor: lambda });
+        match control {
+            Control::Cancel => return Err(SolveError::Cancelled { load_factor: lambda }),
+            Control::Finish => break,
+            Control::Continue => {}
         }
     }
     Ok(StaticSolution {

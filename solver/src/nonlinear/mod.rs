@@ -64,6 +64,10 @@ pub trait IncrementalSystem {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Control {
     Continue,
+    /// The run is complete before lambda = 1 (for example a margin after the
+    /// pillars separated): stop and return the solution.
+    Finish,
+    /// Stop and return [`SolveError::Cancelled`].
     Cancel,
 }
 

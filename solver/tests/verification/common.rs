@@ -1,21 +1,21 @@
 //! Shared set-up for the verification problems.
 
-use spp_solver::linalg::SparseLdlt;
+use spp_solver::linalg::SparseCholesky;
 use spp_solver::nonlinear::{
     solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, StaticSolution,
 };
-use spp_solver::problem::SolidProblem;
+use spp_solver::problem::Problem;
 use spp_solver::material::NeoHooke;
 
 /// Solves a solid problem with LDL^T, collecting the increment reports.
 pub fn solve(
-    problem: &mut SolidProblem<NeoHooke>,
+    problem: &mut Problem<NeoHooke>,
     newton: NewtonSettings,
     increments: IncrementSettings,
 ) -> StaticSolution {
-    let mut ldlt = SparseLdlt::new(1);
+    let mut ldlt = SparseCholesky::new(1);
     let n = problem.dofs().n_free();
-    let mut obs = |_: &SolidProblem<NeoHooke>, _: &[f64], _: &IncrementReport| Control::Continue;
+    let mut obs = |_: &Problem<NeoHooke>, _: &[f64], _: &IncrementReport| Control::Continue;
     solve_incrementally(problem, &mut ldlt, vec![0.0; n], &newton, &increments, &mut obs).expect("solve converges")
 }
 

@@ -7,7 +7,7 @@ use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::{cylinder, face_normal_and_area, Mesh};
 use spp_solver::nonlinear::{IncrementSettings, NewtonSettings};
-use spp_solver::problem::{prescribe, SolidProblem};
+use spp_solver::problem::{prescribe, Problem};
 
 const RADIUS: f64 = 1.0;
 const LENGTH: f64 = 12.0;
@@ -75,7 +75,7 @@ fn tip_deflection(formulation: Formulation, bulk_ratio: f64) -> (f64, f64) {
     let loads: Vec<(usize, f64)> = tip.iter().map(|&(n, a)| (3 * n, force * a / tip_area)).collect();
     let mut bc: Vec<_> = (0..3).flat_map(|c| prescribe(&mesh.node_sets["base"], c, 0.0)).collect();
     bc.sort_by_key(|p| p.dof);
-    let mut p = SolidProblem::new(mesh, m, formulation, bc, &loads);
+    let mut p = Problem::new(mesh, m, formulation, bc, &loads);
     // The problem is linear at this load: 1e-7 of the force is ample for 5%.
     let newton = NewtonSettings { force_tolerance: 1e-7, ..NewtonSettings::default() };
     solve(&mut p, newton, IncrementSettings { initial_step: 1.0, ..Default::default() });

@@ -5,7 +5,7 @@ use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::cylinder;
 use spp_solver::nonlinear::{IncrementSettings, NewtonSettings};
-use spp_solver::problem::{prescribe, SolidProblem};
+use spp_solver::problem::{prescribe, Problem};
 
 #[test]
 fn newton_converges_quadratically_on_a_large_bending_step() {
@@ -17,7 +17,7 @@ fn newton_converges_quadratically_on_a_large_bending_step() {
     bc.extend(prescribe(&mesh.node_sets["tip"], 1, 2.0));
     bc.extend(prescribe(&mesh.node_sets["tip"], 2, -0.5));
     bc.sort_by_key(|p| p.dof);
-    let mut p = SolidProblem::new(mesh, NeoHooke::PDMS, Formulation::MeanDilatation, bc, &[]);
+    let mut p = Problem::new(mesh, NeoHooke::PDMS, Formulation::MeanDilatation, bc, &[]);
     let newton = NewtonSettings {
         force_tolerance: 1e-11,
         ..NewtonSettings::default()

@@ -6,7 +6,7 @@ use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::{cylinder_on_block, SppGeometry};
 use spp_solver::nonlinear::{IncrementSettings, NewtonSettings};
-use spp_solver::problem::{prescribe, SolidProblem};
+use spp_solver::problem::{prescribe, Problem};
 
 #[test]
 fn bottom_body_tip_pushed_sideways_balances_its_base_reaction() {
@@ -17,7 +17,7 @@ fn bottom_body_tip_pushed_sideways_balances_its_base_reaction() {
     let mut bc: Vec<_> = (0..3).flat_map(|c| prescribe(&base, c, 0.0)).collect();
     bc.extend(prescribe(&tip, 1, 1.0));
     bc.sort_by_key(|p| p.dof);
-    let mut p = SolidProblem::new(mesh, NeoHooke::PDMS, Formulation::MeanDilatation, bc, &[]);
+    let mut p = Problem::new(mesh, NeoHooke::PDMS, Formulation::MeanDilatation, bc, &[]);
     let newton = NewtonSettings { force_tolerance: 1e-11, ..NewtonSettings::default() };
     let sol = solve(&mut p, newton, IncrementSettings { initial_step: 0.5, ..Default::default() });
     let tip_force = p.resultant(&tip);

@@ -6,7 +6,7 @@ use spp_solver::element::solid::{hex8_cauchy_stress, Formulation};
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::block;
 use spp_solver::nonlinear::IncrementSettings;
-use spp_solver::problem::{prescribe, Prescribed, SolidProblem};
+use spp_solver::problem::{prescribe, Prescribed, Problem};
 
 /// Analytic uniaxial response of the compressible neo-Hookean law:
 /// returns (lateral stretch, axial Cauchy stress).
@@ -47,7 +47,7 @@ fn uniaxial_stretch_to_1_5_matches_the_analytic_stress() {
         bc.extend(prescribe(&mesh.node_sets["ymin"], 1, 0.0));
         bc.extend(prescribe(&mesh.node_sets["zmin"], 2, 0.0));
         bc.extend(prescribe(&mesh.node_sets["zmax"], 2, 1.0));
-        let mut p = SolidProblem::new(mesh, m, formulation, bc, &[]);
+        let mut p = Problem::new(mesh, m, formulation, bc, &[]);
         solve(&mut p, tight(), IncrementSettings::default());
         let (lt, s_axial) = uniaxial_reference(&m, 1.5);
         let u = p.displacement().to_vec();

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs what a fresh machine of this kind lacks to build and test spp:
+# Debian packages (pkg-config; HDF5 1.10 headers and tools for the result
+# files). Idempotent and quick when everything is present; called by every
+# Makefile target, so nobody runs it by hand.
+set -euo pipefail
+
+packages=(pkg-config libhdf5-dev hdf5-tools)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust (rustup) first" >&2; exit 1; }

@@ -1,0 +1,192 @@
+//! The contact pairs of a problem with their committed histories, evaluated
+//! together: contact forces are added to the internal force vector, contact
+//! tangents scattered into a matrix whose pattern is the solid pattern
+//! united with the node couplings of the active contact points (rebuilt
+//! only when a new coupling appears).
+
+use crate::assembly::DofMap;
+use crate::contact::{
+    commit, evaluate, resultants, update_multipliers, ContactAssembly, ContactPair, ContactParams,
+    ContactResultants, PointState,
+};
+use crate::linalg::{CscMatrix, CscPattern};
+use std::sync::Arc;
+
+/// One pair, its history and its last evaluation.
+pub struct PairState {
+    pub pair: ContactPair,
+    pub states: Vec<PointState>,
+    pub assembly: ContactAssembly,
+}
+
+/// All contact pairs of a problem.
+pub struct ContactSet {
+    pub params: ContactParams,
+    pub pairs: Vec<PairState>,
+    /// Union pattern (solid + contact couplings) and the solid-to-union map.
+    union: Option<(Arc<CscPattern>, Vec<usize>)>,
+    /// Node groups coupled by the union pattern beyond the solid's.
+    groups: Vec<[usize; 8]>,
+    /// How often the union pattern was rebuilt (each costs a new symbolic
+    /// factorization).
+    pub pattern_rebuilds: usize,
+}
+
+impl ContactSet {
+    pub fn new(params: ContactParams, pairs: Vec<ContactPair>) -> Self {
+        let pairs = pairs
+            .into_iter()
+            .map(|pair| PairState {
+                states: pair.initial_states(),
+                pair,
+                assembly: ContactAssembly::default(),
+            })
+            .collect();
+        ContactSet {
+            params,
+            pairs,
+            union: None,
+            groups: Vec::new(),
+            pattern_rebuilds: 0,
+        }
+    }
+
+    /// Evaluates every pair at current positions `x` and adds the contact
+    /// residuals to `f_int` (full length, internal-force convention).
+    pub fn add_forces(&mut self, x: &[[f64; 3]], f_int: &mut [f64]) {
+        for ps in &mut self.pairs {
+            evaluate(&ps.pair, x, &ps.states, &self.params, &mut ps.assembly);
+            for c in &ps.assembly.contributions {
+                for (a, &n) in c.nodes.iter().enumerate() {
+                    for i in 0..3 {
+                        f_int[3 * n + i] += c.residual[3 * a + i];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether every free-dof pair of the node group has an entry.
+    fn covered(pattern: &CscPattern, dofs: &DofMap, nodes: &[usize; 8]) -> bool {
+        nodes.iter().all(|&a| {
+            nodes.iter().all(|&b| {
+                (0..3).all(|i| {
+                    (0..3).all(|k| match (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
+                        (Some(r), Some(c)) => pattern.position(r, c).is_some(),
+                        _ => true,
+                    })
+                })
+            })
+        })
+    }
+
+    /// Writes the full tangent: the solid values (on `solid.pattern`) mapped
+    /// into the union pattern plus the contact tangents of the last
+    /// [`add_forces`](Self::add_forces). Gives `tangent` a new pattern when
+    /// a contact coupling is not yet covered.
+    pub fn assemble_tangent(&mut self, dofs: &DofMap, solid: &CscMatrix, tangent: &mut CscMatrix) {
+        let current: Vec<[usize; 8]> = self
+            .pairs
+            .iter()
+            .flat_map(|ps| ps.assembly.contributions.iter().map(|c| c.nodes))
+            .collect();
+        let need_rebuild = match &self.union {
+            None => !current.is_empty(),
+            Some((p, _)) => current.iter().any(|g| !Self::covered(p, dofs, g)),
+        };
+        if need_rebuild {
+            // Keep the couplings of the previous pattern too, so contact that
+            // flickers between neighbouring facets does not rebuild each time.
+            self.groups.extend(current.iter().copied());
+            self.groups.sort_unstable();
+            self.groups.dedup();
+            let mut extra = Vec::with_capacity(self.groups.len() * 576);
+            for g in &self.groups {
+                for &a in g {
+                    for &b in g {
+                        for i in 0..3 {
+                            for k in 0..3 {
+                                if let (Some(r), Some(c)) = (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
+                                    extra.push((r, c));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            let (p, map) = solid.pattern.union_with(&mut extra);
+            self.union = Some((Arc::new(p), map));
+            self.pattern_rebuilds += 1;
+        }
+        match &self.union {
+            None => {
+                if !Arc::ptr_eq(&tangent.pattern, &solid.pattern) {
+                    *tangent = CscMatrix::zeros(solid.pattern.clone());
+                }
+                tangent.values.copy_from_slice(&solid.values);
+            }
+            Some((p, map)) => {
+                if !Arc::ptr_eq(&tangent.pattern, p) {
+                    *tangent = CscMatrix::zeros(p.clone());
+                }
+                tangent.values.fill(0.0);
+                for (k, &m) in map.iter().enumerate() {
+                    tangent.values[m] = solid.values[k];
+                }
+                for ps in &self.pairs {
+                    for c in &ps.assembly.contributions {
+                        for (a, &na) in c.nodes.iter().enumerate() {
+                            for i in 0..3 {
+                                let Some(r) = dofs.equation(3 * na + i) else { continue };
+                                for (b, &nb) in c.nodes.iter().enumerate() {
+                                    for k in 0..3 {
+                                        let Some(col) = dofs.equation(3 * nb + k) else { continue };
+                                        let pos = p.position(r, col).expect("union covers contact");
+                                        tangent.values[pos] += c.tangent[(3 * a + i) * 24 + 3 * b + k];
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// After a converged increment: move the anchors (from the last
+    /// evaluation, which was at the converged state).
+    pub fn commit(&mut self, x: &[[f64; 3]]) {
+        for ps in &mut self.pairs {
+            commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
+        }
+    }
+
+    /// Uzawa step on every pair; returns the largest multiplier change (MPa).
+    pub fn augment(&mut self) -> f64 {
+        self.pairs
+            .iter_mut()
+            .map(|ps| update_multipliers(&mut ps.states, &ps.assembly))
+            .fold(0.0, f64::max)
+    }
+
+    /// Contact resultants on `body` summed over all pairs.
+    pub fn resultants_on(&self, body: u8) -> ContactResultants {
+        self.pairs
+            .iter()
+            .map(|ps| resultants(&ps.pair, &ps.assembly, body))
+            .fold(ContactResultants::default(), |a, b| a + b)
+    }
+
+    /// Largest penetration (mm) over all pairs at the last evaluation.
+    pub fn max_penetration(&self) -> f64 {
+        self.pairs
+            .iter()
+            .map(|ps| crate::contact::max_penetration(&ps.assembly))
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the tangent is unsymmetric (friction in any active point).
+    pub fn has_active_points(&self) -> bool {
+        self.pairs.iter().any(|ps| !ps.assembly.contributions.is_empty())
+    }
+}

@@ -1,0 +1,6 @@
+//! The single-pillar-pair run (SPEC sections 1 to 5): problem set-up from the
+//! user's parameters, the quasi-static driver, and what each increment
+//! records. The service turns [`record::IncrementRecord`]s into the HDF5
+//! result file; nothing here does I/O.
+
+pub mod record;

@@ -1,0 +1,77 @@
+//! What one SPP run records per increment and per contact point: the
+//! contract between the solver and the result file (`docs/results.md`).
+//!
+//! Units: mm, N, MPa (= N/mm^2), s. Axes: x lateral, y shear (sliding),
+//! z normal.
+
+/// State of a contact point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum PointState {
+    Open = 0,
+    Stick = 1,
+    Slip = 2,
+}
+
+/// One contact integration point of the lower pillar's patch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactPointRecord {
+    /// The slave-facet node nearest to the point (a mesh node number).
+    pub node: u32,
+    /// Current position (mm).
+    pub position: [f64; 3],
+    /// Contact pressure (MPa), >= 0 (adhesion makes it negative).
+    pub pressure: f64,
+    /// Tangential traction vector (MPa) on the lower pillar.
+    pub traction: [f64; 3],
+    /// Slip increment of this increment (mm), upper surface relative to lower.
+    pub slip: [f64; 3],
+    pub state: PointState,
+}
+
+/// Everything recorded at the end of one converged increment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IncrementRecord {
+    /// Time (s) = u / driving speed.
+    pub time: f64,
+    /// Driver displacement u (mm) of the top face in y.
+    pub u: f64,
+    /// u measured from first contact (mm); NaN before contact.
+    pub u_contact: f64,
+    /// Reaction force on the driven face (N): [lateral x, shear y, normal z].
+    pub reaction: [f64; 3],
+    /// CN: magnitude of the resultant normal contact force on the lower pillar (N).
+    pub contact_normal_force: f64,
+    /// CS: magnitude of the resultant tangential contact force on the lower pillar (N).
+    pub contact_shear_force: f64,
+    /// Contact area (mm^2).
+    pub contact_area: f64,
+    /// Number of contact points in contact (stick or slip).
+    pub n_contact: u32,
+    /// Fraction of contact points that stick.
+    pub stick_fraction: f64,
+    /// Newton iterations of this increment.
+    pub newton_iterations: u32,
+    /// The contact patch of this increment.
+    pub patch: Vec<ContactPointRecord>,
+}
+
+impl IncrementRecord {
+    /// CS/CN, NaN without contact force.
+    pub fn cs_over_cn(&self) -> f64 {
+        if self.contact_normal_force > 0.0 {
+            self.contact_shear_force / self.contact_normal_force
+        } else {
+            f64::NAN
+        }
+    }
+    pub fn shear_force(&self) -> f64 {
+        self.reaction[1]
+    }
+    pub fn normal_force(&self) -> f64 {
+        self.reaction[2]
+    }
+    pub fn lateral_force(&self) -> f64 {
+        self.reaction[0]
+    }
+}

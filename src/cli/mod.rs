@@ -1,0 +1,5 @@
+//! Subcommands of the `spp` binary.
+
+pub mod bench;
+pub mod geometry;
+pub mod mesh;
