@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Build the two-body SPP mesh, report its size and quality, write VTK.
     Mesh(cli::mesh::MeshArgs),
+    /// Run one SPP simulation to separation.
+    Simulate(cli::simulate::SimulateArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
 }
@@ -25,5 +27,6 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Mesh(args) => cli::mesh::run(args),
         Command::BenchNewton(args) => cli::bench::run(args),
+        Command::Simulate(args) => cli::simulate::run(args),
     }
 }

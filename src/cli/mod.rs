@@ -3,3 +3,4 @@
 pub mod bench;
 pub mod geometry;
 pub mod mesh;
+pub mod simulate;

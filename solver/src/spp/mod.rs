@@ -3,4 +3,10 @@
 //! records. The service turns [`record::IncrementRecord`]s into the HDF5
 //! result file; nothing here does I/O.
 
+pub mod params;
 pub mod record;
+pub mod run;
+pub mod setup;
+
+pub use params::SppParams;
+pub use run::{run_spp, SppError, SppRun, SppSummary};

@@ -38,7 +38,8 @@ pub struct IncrementRecord {
     pub u: f64,
     /// u measured from first contact (mm); NaN before contact.
     pub u_contact: f64,
-    /// Reaction force on the driven face (N): [lateral x, shear y, normal z].
+    /// Reaction on the driven face (N): the force the driver applies to the
+    /// top body, [x, y, z].
     pub reaction: [f64; 3],
     /// CN: magnitude of the resultant normal contact force on the lower pillar (N).
     pub contact_normal_force: f64,
@@ -65,12 +66,17 @@ impl IncrementRecord {
             f64::NAN
         }
     }
+    /// Shear force F_s = reaction y (N): positive while the driver pushes the
+    /// top pillar against the bottom one.
     pub fn shear_force(&self) -> f64 {
         self.reaction[1]
     }
+    /// Normal force F_n = -reaction z (N): positive (compressive) when the
+    /// pillars push the substrates apart, negative (tensile) when they pull.
     pub fn normal_force(&self) -> f64 {
-        self.reaction[2]
+        -self.reaction[2]
     }
+    /// Lateral force = reaction x (N).
     pub fn lateral_force(&self) -> f64 {
         self.reaction[0]
     }

@@ -1,0 +1,188 @@
+//! The quasi-static SPP run (SPEC 4): displacement control of the top face,
+//! automatic increments (cut back on failure, grown on easy convergence),
+//! implicit dynamics with physical density so the snap at the shear-force
+//! peak is passed with small time steps, and a stop a margin after the
+//! pillars separate (or at u_max).
+
+use super::params::SppParams;
+use super::record::{ContactPointRecord, IncrementRecord, PointState};
+use super::setup::spp_problem;
+use crate::contact::law::ContactState;
+use crate::contact::resultants;
+use crate::linalg::SparseLu;
+use crate::material::NeoHooke;
+use crate::mesh::MeshError;
+use crate::nonlinear::{solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, SolveError};
+use crate::problem::Problem;
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SppError {
+    #[error("invalid configuration: {0}")]
+    Mesh(#[from] MeshError),
+    #[error("solver: {0}")]
+    Solve(#[from] SolveError),
+    #[error("thread pool: {0}")]
+    Threads(String),
+}
+
+/// Summary of a finished run (the figures `spp simulate` prints).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SppSummary {
+    pub peak_shear_force: f64,
+    pub u_at_peak_shear: f64,
+    pub peak_normal_force: f64,
+    pub u_at_peak_normal: f64,
+    pub increments: usize,
+    pub newton_iterations: usize,
+    pub separated: bool,
+    pub final_u: f64,
+    /// Largest penetration left by the penalty over the run (mm).
+    pub max_penetration: f64,
+    /// Largest kinetic energy at an increment end (N mm): the size of the
+    /// dynamic effects, compared with the elastic work.
+    pub max_kinetic_energy: f64,
+    /// Symbolic factorizations caused by new contact couplings.
+    pub pattern_rebuilds: usize,
+}
+
+/// A finished run: one record per increment and the summary.
+#[derive(Clone, Debug, Default)]
+pub struct SppRun {
+    pub records: Vec<IncrementRecord>,
+    pub summary: SppSummary,
+}
+
+/// The record of the increment that just converged.
+fn record(problem: &Problem<NeoHooke>, params: &SppParams, report: &IncrementReport, first_contact: Option<f64>) -> IncrementRecord {
+    let u = report.load_factor * params.u_max();
+    let driven = &problem.mesh.node_sets["top_driven"];
+    let reaction = problem.resultant(driven);
+    let contact = problem.contact.as_ref().expect("SPP problems have contact");
+    // Pillar-pillar pairs are the first two; CN, CS on the lower pillar.
+    let res = contact.pairs[..2]
+        .iter()
+        .map(|ps| resultants(&ps.pair, &ps.assembly, 0))
+        .fold(Default::default(), |a: crate::contact::ContactResultants, b| a + b);
+    let lower = &contact.pairs[0];
+    let mut patch = Vec::new();
+    for (p, pt) in lower.assembly.points.iter().enumerate() {
+        let o = &pt.output;
+        let state = match o.state {
+            ContactState::Open => continue,
+            ContactState::Stick => PointState::Stick,
+            ContactState::Slip => PointState::Slip,
+        };
+        let (f, _, _) = lower.pair.slave.integration_point(p, lower.pair.gauss_order);
+        let nodes = lower.pair.slave.faces[f];
+        let x = problem.current_positions();
+        let nearest = *nodes
+            .iter()
+            .min_by(|&&a, &&b| dist2(x[a], o.slave_point).total_cmp(&dist2(x[b], o.slave_point)))
+            .unwrap();
+        patch.push(ContactPointRecord {
+            node: nearest as u32,
+            position: o.slave_point,
+            pressure: o.pressure,
+            traction: o.traction,
+            // The slave is the lower pillar: the upper surface's slip
+            // relative to it is minus the slave's.
+            slip: o.slip_increment.map(|v| -v),
+            state,
+        });
+    }
+    IncrementRecord {
+        time: u / params.speed,
+        u,
+        u_contact: first_contact.map_or(f64::NAN, |u0| u - u0),
+        reaction,
+        contact_normal_force: res.contact_normal_force(),
+        contact_shear_force: res.contact_shear_force(),
+        contact_area: res.area,
+        n_contact: res.active_points as u32,
+        stick_fraction: res.stick_fraction(),
+        newton_iterations: report.iterations as u32,
+        patch,
+    }
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum()
+}
+
+/// Runs one SPP configuration. `on_increment` sees each record with the
+/// problem (for the displacement field) and may cancel.
+pub fn run_spp(
+    params: &SppParams,
+    mut on_increment: impl FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control + Send,
+) -> Result<SppRun, SppError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(params.threads.max(1))
+        .build()
+        .map_err(|e| SppError::Threads(e.to_string()))?;
+    pool.install(|| run_in_pool(params, &mut on_increment))
+}
+
+fn run_in_pool(
+    params: &SppParams,
+    on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control + Send),
+) -> Result<SppRun, SppError> {
+    let mut problem = spp_problem(params)?;
+    let u_max = params.u_max();
+    let n = problem.dofs().n_free();
+    let mut lu = SparseLu::new(params.threads);
+    let newton = NewtonSettings {
+        force_tolerance: 1e-7,
+        energy_tolerance: 1e-14,
+        max_iterations: 16,
+        ..NewtonSettings::default()
+    };
+    let increments = IncrementSettings {
+        initial_step: (0.5 * params.max_increment / u_max).min(1.0),
+        max_step: (params.max_increment / u_max).min(1.0),
+        min_step: 1e-9,
+        easy_iterations: 6,
+        growth: 1.5,
+        cutback: 0.25,
+        max_increments: 20_000,
+    };
+    let mut run = SppRun::default();
+    let mut first_contact: Option<f64> = None;
+    let mut last_contact_u: Option<f64> = None;
+    let mut observer = |p: &Problem<NeoHooke>, _u: &[f64], report: &IncrementReport| {
+        let mut rec = record(p, params, report, first_contact);
+        if rec.n_contact > 0 {
+            if first_contact.is_none() {
+                first_contact = Some(rec.u);
+                rec.u_contact = 0.0;
+            }
+            last_contact_u = Some(rec.u);
+        }
+        let s = &mut run.summary;
+        let contact = p.contact.as_ref().unwrap();
+        s.max_penetration = s.max_penetration.max(contact.max_penetration());
+        s.max_kinetic_energy = s.max_kinetic_energy.max(p.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy));
+        s.pattern_rebuilds = contact.pattern_rebuilds;
+        s.increments += 1;
+        s.newton_iterations += report.iterations;
+        s.final_u = rec.u;
+        if rec.shear_force() > s.peak_shear_force {
+            s.peak_shear_force = rec.shear_force();
+            s.u_at_peak_shear = rec.u;
+        }
+        if rec.normal_force() > s.peak_normal_force {
+            s.peak_normal_force = rec.normal_force();
+            s.u_at_peak_normal = rec.u;
+        }
+        let separated = rec.n_contact == 0 && last_contact_u.is_some_and(|u0| rec.u - u0 >= params.separation_margin);
+        let verdict = on_increment(&rec, p, report);
+        run.records.push(rec);
+        if separated {
+            run.summary.separated = true;
+            return Control::Finish;
+        }
+        verdict
+    };
+    solve_incrementally(&mut problem, &mut lu, vec![0.0; n], &newton, &increments, &mut observer)?;
+    Ok(run)
+}
