@@ -43,6 +43,9 @@ pub struct SimulateArgs {
     /// Contact between each pillar tip and the opposite substrate.
     #[arg(long)]
     pub tip_contact: bool,
+    /// Factor the tangent by LU every iteration (slower; for comparison).
+    #[arg(long)]
+    pub direct_lu: bool,
     /// Result file (HDF5).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -58,6 +61,7 @@ impl SimulateArgs {
             u_max: self.u_max,
             speed: self.speed,
             threads: self.threads,
+            direct_lu: self.direct_lu,
             tip_contact: self.tip_contact,
             shear_strength: self.shear_strength,
             // 1 J/m^2 = 1e-3 N/mm.
@@ -99,6 +103,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     println!(
         "max penetration {:.3e} mm  max kinetic energy {:.3e} N mm  pattern rebuilds {}",
         s.max_penetration, s.max_kinetic_energy, s.pattern_rebuilds
+    );
+    println!(
+        "factorizations {}  GMRES iterations {}",
+        if args.direct_lu { s.newton_iterations } else { s.factorizations },
+        s.gmres_iterations
     );
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());
     if args.out.is_some() {

@@ -5,9 +5,13 @@
 //! ordering) and reused by every numeric factorization with the same pattern.
 
 mod faer_direct;
+mod gmres;
+mod lagged;
 mod pattern;
 
 pub use faer_direct::{SparseCholesky, SparseLu};
+pub use gmres::{gmres, GmresOutcome};
+pub use lagged::{LaggedKrylov, LaggedSettings, LaggedStats};
 pub use pattern::CscPattern;
 
 use std::sync::Arc;

@@ -38,6 +38,9 @@ pub struct SppParams {
     pub shear_strength: f64,
     /// Threads for assembly and factorization.
     pub threads: usize,
+    /// Factor the tangent by LU at every Newton iteration instead of reusing
+    /// a Cholesky factorization of its symmetric part under GMRES.
+    pub direct_lu: bool,
 }
 
 impl Default for SppParams {
@@ -57,6 +60,7 @@ impl Default for SppParams {
             adhesion: None,
             shear_strength: 0.0,
             threads: 1,
+            direct_lu: false,
         }
     }
 }

@@ -9,7 +9,7 @@ use super::record::{ContactPointRecord, IncrementRecord, PointState};
 use super::setup::spp_problem;
 use crate::contact::law::ContactState;
 use crate::contact::resultants;
-use crate::linalg::SparseLu;
+use crate::linalg::{LaggedKrylov, LaggedSettings, LinearSolver, SparseCholesky, SparseLu};
 use crate::material::NeoHooke;
 use crate::mesh::MeshError;
 use crate::nonlinear::{solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, SolveError};
@@ -44,6 +44,10 @@ pub struct SppSummary {
     pub max_kinetic_energy: f64,
     /// Symbolic factorizations caused by new contact couplings.
     pub pattern_rebuilds: usize,
+    /// Numeric factorizations (lagged solver; Newton iterations with LU).
+    pub factorizations: usize,
+    /// GMRES iterations in all (lagged solver).
+    pub gmres_iterations: usize,
 }
 
 /// A finished run: one record per increment and the summary.
@@ -130,7 +134,12 @@ fn run_in_pool(
     let mut problem = spp_problem(params)?;
     let u_max = params.u_max();
     let n = problem.dofs().n_free();
+    // One factorization reused over many iterations: GMRES on the current
+    // (unsymmetric) tangent, preconditioned by a Cholesky factorization of
+    // its symmetric part; or a fresh LU every iteration.
+    let mut lagged = LaggedKrylov::new(SparseCholesky::new(params.threads), LaggedSettings::default());
     let mut lu = SparseLu::new(params.threads);
+    let linear: &mut dyn LinearSolver = if params.direct_lu { &mut lu } else { &mut lagged };
     let newton = NewtonSettings {
         force_tolerance: 1e-7,
         energy_tolerance: 1e-14,
@@ -183,6 +192,10 @@ fn run_in_pool(
         }
         verdict
     };
-    solve_incrementally(&mut problem, &mut lu, vec![0.0; n], &newton, &increments, &mut observer)?;
+    solve_incrementally(&mut problem, linear, vec![0.0; n], &newton, &increments, &mut observer)?;
+    if !params.direct_lu {
+        run.summary.factorizations = lagged.stats.factorizations;
+        run.summary.gmres_iterations = lagged.stats.gmres_iterations;
+    }
     Ok(run)
 }

@@ -1,0 +1,149 @@
+//! Restarted GMRES with right preconditioning, for the Newton systems whose
+//! factorization is reused from an earlier iteration (see [`super::lagged`]).
+//!
+//! Solves A x = b for x with A x computed by `apply` and the preconditioner
+//! M^-1 by `precondition` (both in place on the given vector): GMRES on
+//! A M^-1 y = b, x = M^-1 y, so the residual it minimises is the true one.
+
+/// Outcome of a GMRES solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GmresOutcome {
+    pub iterations: usize,
+    /// ||b - A x|| / ||b|| at exit (GMRES's own estimate).
+    pub relative_residual: f64,
+    pub converged: bool,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// GMRES(restart) from x = 0; `x` receives the solution.
+pub fn gmres(
+    b: &[f64],
+    x: &mut [f64],
+    restart: usize,
+    max_iterations: usize,
+    tolerance: f64,
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    mut precondition: impl FnMut(&mut [f64]),
+) -> GmresOutcome {
+    let n = b.len();
+    let b_norm = dot(b, b).sqrt();
+    x.fill(0.0);
+    if b_norm == 0.0 {
+        return GmresOutcome { iterations: 0, relative_residual: 0.0, converged: true };
+    }
+    let m = restart.max(1);
+    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
+    let mut z = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let mut h = vec![vec![0.0; m]; m + 1];
+    let (mut cs, mut sn, mut g) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
+    let mut total = 0;
+    let mut r = b.to_vec();
+    loop {
+        // r = b - A x
+        if total > 0 {
+            apply(x, &mut w);
+            for i in 0..n {
+                r[i] = b[i] - w[i];
+            }
+        }
+        let beta = dot(&r, &r).sqrt();
+        let rel = beta / b_norm;
+        if rel <= tolerance || total >= max_iterations {
+            return GmresOutcome { iterations: total, relative_residual: rel, converged: rel <= tolerance };
+        }
+        for i in 0..n {
+            v[0][i] = r[i] / beta;
+        }
+        g.fill(0.0);
+        g[0] = beta;
+        let mut k_done = 0;
+        for k in 0..m {
+            z.copy_from_slice(&v[k]);
+            precondition(&mut z);
+            apply(&z, &mut w);
+            // Modified Gram-Schmidt.
+            for j in 0..=k {
+                h[j][k] = dot(&w, &v[j]);
+                for i in 0..n {
+                    w[i] -= h[j][k] * v[j][i];
+                }
+            }
+            h[k + 1][k] = dot(&w, &w).sqrt();
+            if h[k + 1][k] > 0.0 {
+                for i in 0..n {
+                    v[k + 1][i] = w[i] / h[k + 1][k];
+                }
+            }
+            for j in 0..k {
+                let t = cs[j] * h[j][k] + sn[j] * h[j + 1][k];
+                h[j + 1][k] = -sn[j] * h[j][k] + cs[j] * h[j + 1][k];
+                h[j][k] = t;
+            }
+            let d = (h[k][k] * h[k][k] + h[k + 1][k] * h[k + 1][k]).sqrt();
+            (cs[k], sn[k]) = if d > 0.0 { (h[k][k] / d, h[k + 1][k] / d) } else { (1.0, 0.0) };
+            h[k][k] = d;
+            h[k + 1][k] = 0.0;
+            g[k + 1] = -sn[k] * g[k];
+            g[k] *= cs[k];
+            total += 1;
+            k_done = k + 1;
+            if g[k + 1].abs() / b_norm <= tolerance || total >= max_iterations {
+                break;
+            }
+        }
+        // y = H^-1 g (upper triangular), x += M^-1 V y
+        let mut y = vec![0.0; k_done];
+        for i in (0..k_done).rev() {
+            let s: f64 = (i + 1..k_done).map(|j| h[i][j] * y[j]).sum();
+            y[i] = (g[i] - s) / h[i][i];
+        }
+        z.fill(0.0);
+        for (j, yj) in y.iter().enumerate() {
+            for i in 0..n {
+                z[i] += yj * v[j][i];
+            }
+        }
+        precondition(&mut z);
+        for i in 0..n {
+            x[i] += z[i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gmres_solves_an_unsymmetric_system_with_and_without_a_preconditioner() {
+        // Tridiagonal, unsymmetric, diagonally dominant.
+        let n = 100;
+        let apply = |x: &[f64], y: &mut [f64]| {
+            for i in 0..n {
+                y[i] = 3.0 * x[i];
+                if i > 0 {
+                    y[i] -= 1.3 * x[i - 1];
+                }
+                if i + 1 < n {
+                    y[i] -= 0.7 * x[i + 1];
+                }
+            }
+        };
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
+        let mut b = vec![0.0; n];
+        apply(&x_true, &mut b);
+        let mut x = vec![0.0; n];
+        let o = gmres(&b, &mut x, 20, 500, 1e-12, apply, |_| {});
+        assert!(o.converged, "{o:?}");
+        let err = x.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // Relative residual 1e-12 on a condition number ~ 10: error < 1e-10.
+        assert!(err < 1e-10, "{err:e}");
+        // Diagonal (Jacobi) preconditioning converges in fewer iterations.
+        let o2 = gmres(&b, &mut x, 20, 500, 1e-12, apply, |z| z.iter_mut().for_each(|v| *v /= 3.0));
+        assert!(o2.converged && o2.iterations <= o.iterations);
+    }
+}

@@ -1,0 +1,211 @@
+//! A linear solver that reuses one factorization over many Newton
+//! iterations: the systems K du = -r of later iterations (and increments)
+//! are solved by GMRES on the CURRENT tangent, preconditioned by the stored
+//! factorization, so Newton keeps its quadratic convergence while the
+//! expensive numeric factorization runs only when GMRES starts to struggle.
+//!
+//! The factorization can be of K itself (LU) or of its symmetric part
+//! (K + K^T)/2 (Cholesky / LDL^T): faster to factor, and friction makes only
+//! a small unsymmetric part.
+//!
+//! Policy: `factorize` records the matrix; it refactors when there is no
+//! factorization for the pattern yet or the previous solve needed more than
+//! `refactor_above` GMRES iterations. `solve_in_place` runs GMRES to
+//! `tolerance`; if it fails within `max_iterations` it refactors with the
+//! current matrix and solves again.
+
+use super::gmres::gmres;
+use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
+use std::sync::Arc;
+
+/// Settings of the lagged solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaggedSettings {
+    pub tolerance: f64,
+    pub restart: usize,
+    pub max_iterations: usize,
+    pub refactor_above: usize,
+    /// Factor (K + K^T)/2 instead of K.
+    pub symmetric_part: bool,
+}
+
+impl Default for LaggedSettings {
+    fn default() -> Self {
+        LaggedSettings {
+            tolerance: 1e-10,
+            restart: 60,
+            max_iterations: 120,
+            refactor_above: 30,
+            symmetric_part: true,
+        }
+    }
+}
+
+/// Counters for reports and benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaggedStats {
+    pub factorizations: usize,
+    pub solves: usize,
+    pub gmres_iterations: usize,
+}
+
+/// GMRES preconditioned by a lagged factorization from `inner`.
+pub struct LaggedKrylov<F> {
+    inner: F,
+    pub settings: LaggedSettings,
+    pub stats: LaggedStats,
+    matrix: Option<CscMatrix>,
+    /// For each entry, the index of its transpose (structurally symmetric
+    /// patterns), to form (K + K^T)/2.
+    transpose: Option<(Arc<CscPattern>, Vec<usize>)>,
+    factored_pattern: Option<Arc<CscPattern>>,
+    refactor: bool,
+}
+
+impl<F: LinearSolver> LaggedKrylov<F> {
+    pub fn new(inner: F, settings: LaggedSettings) -> Self {
+        LaggedKrylov {
+            inner,
+            settings,
+            stats: LaggedStats::default(),
+            matrix: None,
+            transpose: None,
+            factored_pattern: None,
+            refactor: true,
+        }
+    }
+
+    fn factor_now(&mut self) -> Result<(), LinearSolverError> {
+        let m = self.matrix.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        if self.settings.symmetric_part {
+            let p = &m.pattern;
+            if !self.transpose.as_ref().is_some_and(|(tp, _)| Arc::ptr_eq(tp, p)) {
+                let mut t = vec![usize::MAX; p.nnz()];
+                for c in 0..p.n {
+                    for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                        t[k] = p.position(c, p.row_idx[k]).expect("structurally symmetric pattern");
+                    }
+                }
+                self.transpose = Some((p.clone(), t));
+            }
+            let t = &self.transpose.as_ref().unwrap().1;
+            let sym = CscMatrix {
+                pattern: p.clone(),
+                values: m.values.iter().enumerate().map(|(k, v)| 0.5 * (v + m.values[t[k]])).collect(),
+            };
+            self.inner.factorize(&sym)?;
+        } else {
+            self.inner.factorize(m)?;
+        }
+        self.stats.factorizations += 1;
+        self.factored_pattern = Some(m.pattern.clone());
+        self.refactor = false;
+        Ok(())
+    }
+}
+
+impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
+    fn name(&self) -> &'static str {
+        "lagged-gmres"
+    }
+
+    fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
+        self.inner.analyze(pattern)
+    }
+
+    fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
+        match &mut self.matrix {
+            Some(m) if Arc::ptr_eq(&m.pattern, &matrix.pattern) => m.values.copy_from_slice(&matrix.values),
+            _ => self.matrix = Some(matrix.clone()),
+        }
+        let same_pattern = self.factored_pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, &matrix.pattern));
+        if self.refactor || !same_pattern {
+            self.factor_now()?;
+        }
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        self.stats.solves += 1;
+        let b = rhs.to_vec();
+        for attempt in 0..2 {
+            let m = self.matrix.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+            let inner = &mut self.inner;
+            let mut failed = None;
+            let s = self.settings;
+            let outcome = gmres(
+                &b,
+                rhs,
+                s.restart,
+                s.max_iterations,
+                s.tolerance,
+                |x, y| m.mul_vec(x, y),
+                |z| {
+                    if let Err(e) = inner.solve_in_place(z) {
+                        failed = Some(e);
+                    }
+                },
+            );
+            if let Some(e) = failed {
+                return Err(e);
+            }
+            self.stats.gmres_iterations += outcome.iterations;
+            if outcome.converged {
+                if outcome.iterations > s.refactor_above {
+                    self.refactor = true;
+                }
+                return Ok(());
+            }
+            if attempt == 0 {
+                self.factor_now()?;
+            }
+        }
+        Err(LinearSolverError::Singular { n: b.len(), solver: "lagged-gmres" })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{SparseCholesky, SparseLu};
+    use super::*;
+
+    fn matrix(n: usize, skew: f64, diag: f64) -> CscMatrix {
+        let cols = (0..n).map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect()).collect();
+        let pattern = Arc::new(CscPattern::from_columns(cols));
+        let mut m = CscMatrix::zeros(pattern.clone());
+        for c in 0..n {
+            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+                let r = pattern.row_idx[k];
+                m.values[k] = if r == c { diag } else if r < c { -1.0 + skew } else { -1.0 - skew };
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn reuses_one_factorization_over_changing_unsymmetric_matrices() {
+        let n = 300;
+        let mut s = LaggedKrylov::new(SparseCholesky::new(1), LaggedSettings::default());
+        let base = matrix(n, 0.0, 2.5);
+        for (i, skew) in [0.0, 0.1, 0.2, 0.25].iter().enumerate() {
+            // Same pattern (same Arc), new values, as in Newton iterations.
+            let mut m = base.clone();
+            m.values.copy_from_slice(&matrix(n, *skew, 2.5 + 0.05 * i as f64).values);
+            let x: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).sin()).collect();
+            let mut b = vec![0.0; n];
+            m.mul_vec(&x, &mut b);
+            s.factorize(&m).unwrap();
+            s.solve_in_place(&mut b).unwrap();
+            let err = x.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            // GMRES to 1e-10 relative on a well-conditioned matrix.
+            assert!(err < 1e-8, "skew {skew}: {err:e}");
+        }
+        assert_eq!(s.stats.factorizations, 1, "{:?}", s.stats);
+        let mut lu = LaggedKrylov::new(SparseLu::new(1), LaggedSettings { symmetric_part: false, ..Default::default() });
+        let m = matrix(n, 0.3, 2.5);
+        let mut b = vec![1.0; n];
+        lu.factorize(&m).unwrap();
+        lu.solve_in_place(&mut b).unwrap();
+        assert!(lu.stats.gmres_iterations <= 2, "a fresh LU solves in one step: {:?}", lu.stats);
+    }
+}
