@@ -2,6 +2,7 @@
 //! all numerics live in the `spp-solver` crate.
 
 mod cli;
+mod results;
 mod vtu;
 
 use clap::{Parser, Subcommand};

@@ -1,0 +1,156 @@
+//! The result-file schema `spp-result/1`, in one place: group and dataset
+//! names, the unit of every dataset, the root attribute names, and how each
+//! history column is derived from an [`IncrementRecord`]. The writer, the
+//! reader and `docs/results.md` follow this file; change the schema here
+//! and bump [`SCHEMA`] when a change breaks readers.
+//!
+//! Units: length mm, force N, stress MPa (= N/mm^2), time s, area mm^2.
+//! Axes: x lateral, y shear (sliding direction), z normal (vertical).
+//! Signs: `shear_force`, `normal_force`, `lateral_force` are the y, z, x
+//! components of the reaction force on the driven (top) face;
+//! `CN` and `CS` are magnitudes (>= 0) of the resultant contact force on the
+//! lower pillar.
+
+use spp_solver::spp::record::IncrementRecord;
+
+/// Value of the root attribute [`attr::SCHEMA`].
+pub const SCHEMA: &str = "spp-result/1";
+
+/// Root attribute names.
+pub mod attr {
+    /// The schema id, [`super::SCHEMA`].
+    pub const SCHEMA: &str = "schema";
+    /// `CARGO_PKG_VERSION` of the `spp` crate that wrote the file.
+    pub const SOLVER_VERSION: &str = "solver_version";
+    /// `git rev-parse --short HEAD` at build time, or `unknown`.
+    pub const GIT_COMMIT: &str = "git_commit";
+    /// Creation time, RFC 3339 UTC (`2024-05-01T12:00:00Z`).
+    pub const CREATED: &str = "created";
+    /// The run parameters, a JSON document as given by the caller.
+    pub const PARAMS: &str = "params";
+    /// JSON object quantity -> unit, [`super::UNITS_JSON`].
+    pub const UNITS: &str = "units";
+    /// On every dataset of `/history`, `/patch` and `/mesh`: its unit
+    /// (`"1"` for dimensionless, `"-"` for counts, codes and indices).
+    pub const DATASET_UNITS: &str = "units";
+    /// On `/patch/state`: the meaning of its codes.
+    pub const STATE_CODES: &str = "codes";
+    /// On `/mesh/displacement`: the stride the frames were taken with.
+    pub const DISPLACEMENT_STRIDE: &str = "stride";
+}
+
+/// The root `units` attribute: quantity -> unit.
+pub const UNITS_JSON: &str =
+    r#"{"length":"mm","force":"N","stress":"MPa","time":"s","area":"mm^2"}"#;
+
+/// Value of [`attr::STATE_CODES`] on `/patch/state` (`PointState` as u8).
+pub const STATE_CODES: &str = "0 open, 1 stick, 2 slip";
+
+/// Group of the per-increment history: one row per converged increment.
+pub const HISTORY: &str = "history";
+/// Group of the contact-point records, rows of all increments concatenated.
+pub const PATCH: &str = "patch";
+/// Group of the displacement frames (the reference mesh is in [`VTKHDF`]).
+pub const MESH: &str = "mesh";
+/// Root group of the reference mesh, VTKHDF 1.0 UnstructuredGrid, which
+/// ParaView opens directly (it must sit at the file root).
+pub const VTKHDF: &str = "VTKHDF";
+
+/// One f64 column of `/history`.
+pub struct Column {
+    pub name: &'static str,
+    pub units: &'static str,
+    pub meaning: &'static str,
+    pub value: fn(&IncrementRecord) -> f64,
+}
+
+/// The f64 columns of `/history`, each a 1-D dataset of n_increments.
+#[rustfmt::skip] // one column a line: the table reads like docs/results.md
+pub const HISTORY_F64: [Column; 11] = [
+    Column { name: "time", units: "s", meaning: "time = u / driving speed", value: |r| r.time },
+    Column { name: "u", units: "mm", meaning: "driver displacement of the top face in y", value: |r| r.u },
+    Column { name: "u_contact", units: "mm", meaning: "u from first contact; NaN before contact", value: |r| r.u_contact },
+    Column { name: "shear_force", units: "N", meaning: "reaction y on the driven face", value: |r| r.shear_force() },
+    Column { name: "normal_force", units: "N", meaning: "reaction z on the driven face", value: |r| r.normal_force() },
+    Column { name: "lateral_force", units: "N", meaning: "reaction x on the driven face", value: |r| r.lateral_force() },
+    Column { name: "CN", units: "N", meaning: "magnitude of the resultant normal contact force on the lower pillar", value: |r| r.contact_normal_force },
+    Column { name: "CS", units: "N", meaning: "magnitude of the resultant tangential contact force on the lower pillar", value: |r| r.contact_shear_force },
+    Column { name: "CS_CN", units: "1", meaning: "CS / CN; NaN without contact force", value: |r| r.cs_over_cn() },
+    Column { name: "contact_area", units: "mm^2", meaning: "contact area", value: |r| r.contact_area },
+    Column { name: "stick_fraction", units: "1", meaning: "fraction of contact points that stick", value: |r| r.stick_fraction },
+];
+
+/// `/history/n_contact` (u32, n_increments): points in stick or slip.
+pub const N_CONTACT: &str = "n_contact";
+/// `/history/newton_iterations` (u32, n_increments).
+pub const NEWTON_ITERATIONS: &str = "newton_iterations";
+/// `/history/reaction` (f64, n_increments x 3): [x, y, z] reaction force
+/// on the driven face, N.
+pub const REACTION: &str = "reaction";
+
+/// Datasets of `/patch`. The contact points of increment i are rows
+/// `offsets[i]..offsets[i + 1]` of every other dataset of the group.
+pub mod patch {
+    /// u64, n_increments + 1, `offsets[0] = 0`, non-decreasing.
+    pub const OFFSETS: &str = "offsets";
+    /// u32, k: the slave-facet node nearest to the point.
+    pub const NODE: &str = "node";
+    /// f64, k x 3, mm: current position.
+    pub const POSITION: &str = "position";
+    /// f64, k, MPa: contact pressure (>= 0; adhesion makes it negative).
+    pub const PRESSURE: &str = "pressure";
+    /// f64, k x 3, MPa: tangential traction on the lower pillar.
+    pub const TRACTION: &str = "traction";
+    /// f64, k x 3, mm: slip increment, upper surface relative to lower.
+    pub const SLIP: &str = "slip";
+    /// u8, k: [`super::STATE_CODES`].
+    pub const STATE: &str = "state";
+}
+
+/// Datasets of `/mesh`.
+pub mod mesh {
+    /// f64, n_frames x n_nodes x 3, mm: nodal displacement frames.
+    pub const DISPLACEMENT: &str = "displacement";
+    /// u64, n_frames: the increment (row of `/history`) of each frame.
+    pub const DISPLACEMENT_INCREMENT: &str = "displacement_increment";
+}
+
+/// Names inside `/VTKHDF`.
+pub mod vtkhdf {
+    pub const VERSION: &str = "Version";
+    pub const TYPE: &str = "Type";
+    pub const UNSTRUCTURED_GRID: &str = "UnstructuredGrid";
+    pub const NUMBER_OF_POINTS: &str = "NumberOfPoints";
+    pub const NUMBER_OF_CELLS: &str = "NumberOfCells";
+    pub const NUMBER_OF_CONNECTIVITY_IDS: &str = "NumberOfConnectivityIds";
+    pub const POINTS: &str = "Points";
+    pub const CONNECTIVITY: &str = "Connectivity";
+    pub const OFFSETS: &str = "Offsets";
+    pub const TYPES: &str = "Types";
+    pub const CELL_DATA: &str = "CellData";
+    pub const POINT_DATA: &str = "PointData";
+    /// `CellData/body` (u8): 0 bottom body, 1 top body.
+    pub const BODY: &str = "body";
+    /// `PointData/displacement` (f64, n x 3, mm): the last frame, written
+    /// by `finish`, for ParaView's "Warp By Vector".
+    pub const DISPLACEMENT: &str = "displacement";
+    /// VTK_HEXAHEDRON.
+    pub const HEXAHEDRON: u8 = 12;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_schema_names_are_unique_and_units_json_parses() {
+        let mut names: Vec<&str> = HISTORY_F64.iter().map(|c| c.name).collect();
+        names.extend([N_CONTACT, NEWTON_ITERATIONS, REACTION]);
+        let n = names.len();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), n);
+        let units: serde_json::Value = serde_json::from_str(UNITS_JSON).unwrap();
+        assert_eq!(units["stress"], "MPa");
+    }
+}

@@ -1,0 +1,417 @@
+//! Tests of the result file: a synthetic five-increment run on a two-hex
+//! block is written, finished, and read back with the hdf5 crate, checking
+//! every dataset's shape, values and units against the records. Values are
+//! stored as f64/u32/u8 and read back bit for bit, so comparisons are exact.
+
+use super::reader::read_history;
+use super::reader::read_string_attr;
+use super::schema::{self, attr, vtkhdf};
+use super::writer::ResultWriter;
+use super::ResultError;
+use hdf5::types::FixedAscii;
+use hdf5::File;
+use spp_solver::mesh::{block, Mesh};
+use spp_solver::spp::record::{ContactPointRecord, IncrementRecord, PointState};
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+const PARAMS: &str = r#"{"lx":1.0,"hc":2.8,"mu":0.5}"#;
+/// Contact points per increment of the synthetic run.
+const N_POINTS: [usize; 5] = [0, 1, 3, 2, 1];
+
+/// Serializes the tests of this module. HDF5 opens files without
+/// `O_CLOEXEC` and locks them (HDF5 >= 1.10), so an `h5dump` spawned by one
+/// test inherits the descriptors of files other tests are writing and
+/// keeps their locks until it exits: a later open fails with EAGAIN.
+fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A fresh empty directory for one test.
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("spp-results-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn mesh() -> Mesh {
+    let mut mesh = block([0.0; 3], [1.0, 1.0, 2.0], [1, 1, 2]);
+    mesh.element_body = vec![0, 1];
+    mesh
+}
+
+fn point(i: usize, j: usize) -> ContactPointRecord {
+    let (x, y) = (i as f64, j as f64);
+    ContactPointRecord {
+        node: (10 * i + j) as u32,
+        position: [x, y, 0.5],
+        pressure: 0.1 * (y + 1.0),
+        traction: [y, x, -0.25],
+        slip: [0.0, 1e-3 * x, 1e-4 * y],
+        state: [PointState::Open, PointState::Stick, PointState::Slip][j % 3],
+    }
+}
+
+fn record(i: usize) -> IncrementRecord {
+    let x = i as f64;
+    IncrementRecord {
+        time: 0.1 * x,
+        u: 0.01 * x,
+        u_contact: if i == 0 { f64::NAN } else { 0.01 * (x - 1.0) },
+        reaction: [0.1 * x, 1.0 + x, -2.0 - x],
+        contact_normal_force: if i == 0 { 0.0 } else { 2.0 + x },
+        contact_shear_force: if i == 0 { 0.0 } else { 1.0 + x },
+        contact_area: 0.05 * x,
+        n_contact: N_POINTS[i] as u32,
+        stick_fraction: 0.2 * x,
+        newton_iterations: 3 + i as u32,
+        patch: (0..N_POINTS[i]).map(|j| point(i, j)).collect(),
+    }
+}
+
+/// Nodal displacement of increment i, node-major.
+fn displacement(i: usize, n_nodes: usize) -> Vec<f64> {
+    (0..3 * n_nodes)
+        .map(|k| 1e-3 * (i + 1) as f64 + 1e-6 * k as f64)
+        .collect()
+}
+
+/// Writes the synthetic run with stride 2, checking that the final name
+/// appears only at `finish`.
+fn write_run(dir: &Path) -> PathBuf {
+    let mesh = mesh();
+    let final_path = dir.join("run.h5");
+    let mut w = ResultWriter::create(&final_path, PARAMS, &mesh, 2).unwrap();
+    for i in 0..5 {
+        let u = displacement(i, mesh.n_nodes());
+        w.append(&record(i), Some(&u)).unwrap();
+    }
+    assert_eq!(w.n_increments(), 5);
+    assert!(w.partial_path().exists());
+    assert!(
+        !final_path.exists(),
+        "final name must not exist before finish"
+    );
+    let partial = w.partial_path().to_path_buf();
+    assert_eq!(w.finish().unwrap(), final_path);
+    assert!(final_path.exists() && !partial.exists());
+    final_path
+}
+
+fn same(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+fn units(file: &File, path: &str) -> String {
+    read_string_attr(&file.dataset(path).unwrap(), attr::DATASET_UNITS).unwrap()
+}
+
+#[test]
+fn results_round_trip_root_attributes_and_history() {
+    let _serial = serial();
+    let dir = scratch("history");
+    let path = write_run(&dir);
+    let file = File::open(&path).unwrap();
+    let root = |name| read_string_attr(&file, name).unwrap();
+    assert_eq!(root(attr::SCHEMA), "spp-result/1");
+    assert_eq!(root(attr::SOLVER_VERSION), env!("CARGO_PKG_VERSION"));
+    assert!(!root(attr::GIT_COMMIT).is_empty());
+    let created = root(attr::CREATED);
+    assert!(created.len() == 20 && created.ends_with('Z') && created.starts_with("20"));
+    assert_eq!(root(attr::PARAMS), PARAMS);
+    let units_map: serde_json::Value = serde_json::from_str(&root(attr::UNITS)).unwrap();
+    assert_eq!(units_map["length"], "mm");
+    assert_eq!(units_map["force"], "N");
+    assert_eq!(units_map["stress"], "MPa");
+    assert_eq!(units_map["time"], "s");
+
+    let records: Vec<_> = (0..5).map(record).collect();
+    for c in &schema::HISTORY_F64 {
+        let name = format!("history/{}", c.name);
+        let ds = file.dataset(&name).unwrap();
+        assert_eq!(ds.shape(), vec![5], "{name}");
+        assert!(ds.is_chunked() && ds.is_resizable(), "{name}");
+        let filters = format!("{:?}", ds.filters());
+        assert!(
+            filters.contains("Shuffle") && filters.contains("Deflate"),
+            "{filters}"
+        );
+        let expected: Vec<f64> = records.iter().map(c.value).collect();
+        assert!(same(&ds.read_raw::<f64>().unwrap(), &expected), "{name}");
+        assert_eq!(units(&file, &name), c.units);
+    }
+    let u32s = |name: &str| file.dataset(name).unwrap().read_raw::<u32>().unwrap();
+    assert_eq!(u32s("history/n_contact"), [0, 1, 3, 2, 1]);
+    assert_eq!(u32s("history/newton_iterations"), [3, 4, 5, 6, 7]);
+    assert_eq!(units(&file, "history/n_contact"), "-");
+    let reaction = file.dataset("history/reaction").unwrap();
+    assert_eq!(reaction.shape(), vec![5, 3]);
+    assert_eq!(
+        reaction.read_2d::<f64>().unwrap().row(3).to_vec(),
+        record(3).reaction
+    );
+    assert_eq!(units(&file, "history/reaction"), "N");
+    // CS/CN is NaN without contact force, u_contact NaN before contact.
+    let history = read_history(&path).unwrap();
+    assert_eq!(history.n_increments(), 5);
+    assert!(history.column("CS_CN").unwrap()[0].is_nan());
+    assert_eq!(history.column("CS_CN").unwrap()[2], 3.0 / 4.0);
+    assert_eq!(
+        history.column("shear_force").unwrap(),
+        [1.0, 2.0, 3.0, 4.0, 5.0]
+    );
+    assert_eq!(history.columns[0].units, "s");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn results_patch_offsets_select_each_increments_points() {
+    let _serial = serial();
+    let dir = scratch("patch");
+    let file = File::open(write_run(&dir)).unwrap();
+    let offsets = file
+        .dataset("patch/offsets")
+        .unwrap()
+        .read_raw::<u64>()
+        .unwrap();
+    assert_eq!(offsets, [0, 0, 1, 4, 6, 7]);
+    let k = 7;
+    for (name, shape, unit) in [
+        ("node", vec![k], "-"),
+        ("position", vec![k, 3], "mm"),
+        ("pressure", vec![k], "MPa"),
+        ("traction", vec![k, 3], "MPa"),
+        ("slip", vec![k, 3], "mm"),
+        ("state", vec![k], "-"),
+    ] {
+        let path = format!("patch/{name}");
+        assert_eq!(file.dataset(&path).unwrap().shape(), shape, "{path}");
+        assert_eq!(units(&file, &path), unit, "{path}");
+    }
+    let state = file.dataset("patch/state").unwrap();
+    assert_eq!(
+        read_string_attr(&state, attr::STATE_CODES).unwrap(),
+        "0 open, 1 stick, 2 slip"
+    );
+    let (node, state) = (
+        file.dataset("patch/node")
+            .unwrap()
+            .read_raw::<u32>()
+            .unwrap(),
+        state.read_raw::<u8>().unwrap(),
+    );
+    let pressure = file
+        .dataset("patch/pressure")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap();
+    let traction = file
+        .dataset("patch/traction")
+        .unwrap()
+        .read_2d::<f64>()
+        .unwrap();
+    let position = file
+        .dataset("patch/position")
+        .unwrap()
+        .read_2d::<f64>()
+        .unwrap();
+    let slip = file
+        .dataset("patch/slip")
+        .unwrap()
+        .read_2d::<f64>()
+        .unwrap();
+    for i in 0..5 {
+        let rows = offsets[i] as usize..offsets[i + 1] as usize;
+        assert_eq!(rows.len(), N_POINTS[i]);
+        for (j, row) in rows.enumerate() {
+            let p = point(i, j);
+            assert_eq!(node[row], p.node);
+            assert_eq!(state[row], p.state as u8);
+            assert_eq!(pressure[row], p.pressure);
+            assert_eq!(position.row(row).to_vec(), p.position);
+            assert_eq!(traction.row(row).to_vec(), p.traction);
+            assert_eq!(slip.row(row).to_vec(), p.slip);
+        }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn results_mesh_is_vtkhdf_and_frames_follow_the_stride() {
+    let _serial = serial();
+    let dir = scratch("mesh");
+    let file = File::open(write_run(&dir)).unwrap();
+    let mesh = mesh();
+    let (n, m) = (mesh.n_nodes(), mesh.n_elements());
+    let g = file.group("VTKHDF").unwrap();
+    let version = g.attr("Version").unwrap().read_raw::<i64>().unwrap();
+    assert_eq!(version, [1, 0]);
+    let kind = g
+        .attr("Type")
+        .unwrap()
+        .read_scalar::<FixedAscii<16>>()
+        .unwrap();
+    assert_eq!(kind.as_str(), "UnstructuredGrid");
+    let i64s = |name: &str| g.dataset(name).unwrap().read_raw::<i64>().unwrap();
+    assert_eq!(i64s("NumberOfPoints"), [n as i64]);
+    assert_eq!(i64s("NumberOfCells"), [m as i64]);
+    assert_eq!(i64s("NumberOfConnectivityIds"), [8 * m as i64]);
+    assert_eq!(i64s("Offsets"), [0, 8, 16]);
+    let connectivity: Vec<i64> = mesh.elements.iter().flatten().map(|&a| a as i64).collect();
+    assert_eq!(i64s("Connectivity"), connectivity);
+    let points = g.dataset("Points").unwrap().read_2d::<f64>().unwrap();
+    assert_eq!(points.shape(), [n, 3]);
+    assert_eq!(points.row(n - 1).to_vec(), mesh.nodes[n - 1]);
+    assert_eq!(
+        g.dataset("Types").unwrap().read_raw::<u8>().unwrap(),
+        [12, 12]
+    );
+    let body = g
+        .dataset("CellData/body")
+        .unwrap()
+        .read_raw::<u8>()
+        .unwrap();
+    assert_eq!(body, [0, 1]);
+
+    // Stride 2 stores increments 1 and 3; finish adds the last one, 4.
+    let frames = file.dataset("mesh/displacement").unwrap();
+    assert_eq!(frames.shape(), vec![3, n, 3]);
+    assert_eq!(units(&file, "mesh/displacement"), "mm");
+    let stride = frames
+        .attr(attr::DISPLACEMENT_STRIDE)
+        .unwrap()
+        .read_scalar::<u64>();
+    assert_eq!(stride.unwrap(), 2);
+    let increments = file.dataset("mesh/displacement_increment").unwrap();
+    assert_eq!(increments.read_raw::<u64>().unwrap(), [1, 3, 4]);
+    let frames = frames.read_raw::<f64>().unwrap();
+    for (f, i) in [1, 3, 4].into_iter().enumerate() {
+        assert!(same(
+            &frames[3 * n * f..3 * n * (f + 1)],
+            &displacement(i, n)
+        ));
+    }
+    let last = g
+        .dataset(&format!("PointData/{}", vtkhdf::DISPLACEMENT))
+        .unwrap();
+    assert!(same(&last.read_raw::<f64>().unwrap(), &displacement(4, n)));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// `h5dump` of HDF5 1.10 reads the file. `-H` prints the layout but no
+/// attribute values, so the schema value is checked with `-a /schema`.
+#[test]
+fn results_h5dump_reads_the_file() {
+    let _serial = serial();
+    let dir = scratch("h5dump");
+    let path = write_run(&dir);
+    let h5dump = |args: &[&str]| {
+        std::process::Command::new("h5dump")
+            .args(args)
+            .arg(&path)
+            .output()
+    };
+    match h5dump(&["-H"]) {
+        Ok(out) => {
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let text = String::from_utf8_lossy(&out.stdout);
+            for group in ["VTKHDF", "history", "patch", "mesh"] {
+                assert!(text.contains(&format!(r#"GROUP "{group}""#)), "{text}");
+            }
+            let out = h5dump(&["-a", "/schema"]).unwrap();
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success() && text.contains("spp-result/1"),
+                "{text}"
+            );
+        }
+        Err(e) => eprintln!("h5dump not run ({e}); skipping the h5dump check"),
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn results_unfinished_writer_never_leaves_the_final_name() {
+    let _serial = serial();
+    let dir = scratch("unfinished");
+    let mesh = mesh();
+    let final_path = dir.join("run.h5");
+    let mut w = ResultWriter::create(&final_path, PARAMS, &mesh, 0).unwrap();
+    w.append(&record(0), None).unwrap();
+    let partial = w.partial_path().to_path_buf();
+    drop(w);
+    assert!(!final_path.exists());
+    // The partial file is closed and readable for post-mortem.
+    assert_eq!(read_history(&partial).unwrap().n_increments(), 1);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn results_without_displacements_store_no_frames() {
+    let _serial = serial();
+    let dir = scratch("noframes");
+    let mesh = mesh();
+    let mut w = ResultWriter::create(&dir.join("run.h5"), "{}", &mesh, 0).unwrap();
+    for i in 0..3 {
+        w.append(&record(i), None).unwrap();
+    }
+    let file = File::open(w.finish().unwrap()).unwrap();
+    assert_eq!(
+        file.dataset("mesh/displacement").unwrap().shape(),
+        vec![0, mesh.n_nodes(), 3]
+    );
+    assert!(file.dataset("VTKHDF/PointData/displacement").is_err());
+    assert_eq!(
+        file.dataset("patch/offsets")
+            .unwrap()
+            .read_raw::<u64>()
+            .unwrap(),
+        [0, 0, 1, 4]
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn results_errors_name_the_file_and_the_numbers() {
+    let _serial = serial();
+    let dir = scratch("errors");
+    let mesh = mesh();
+    let final_path = dir.join("run.h5");
+    let e = ResultWriter::create(&final_path, "{not json", &mesh, 1)
+        .err()
+        .unwrap();
+    assert!(matches!(e, ResultError::Params { .. }), "{e}");
+    assert!(e.to_string().contains("run.h5.partial"), "{e}");
+    let mut w = ResultWriter::create(&final_path, PARAMS, &mesh, 1).unwrap();
+    let e = w.append(&record(0), Some(&[0.0; 5])).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("run.h5.partial") && text.contains("5 values"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("3 x {} nodes", mesh.n_nodes())),
+        "{text}"
+    );
+    assert_eq!(w.n_increments(), 0, "a rejected append writes nothing");
+    drop(w);
+    // Another schema is refused by the reader.
+    let other = dir.join("other.h5");
+    let f = File::create(&other).unwrap();
+    let v: hdf5::types::VarLenUnicode = "something-else/3".parse().unwrap();
+    f.new_attr::<hdf5::types::VarLenUnicode>()
+        .create("schema")
+        .unwrap()
+        .write_scalar(&v)
+        .unwrap();
+    drop(f);
+    let e = read_history(&other).unwrap_err();
+    assert!(matches!(e, ResultError::Schema { .. }), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -1,0 +1,465 @@
+//! [`ResultWriter`]: streams one run into an HDF5 file of schema
+//! `spp-result/1` (layout in [`super::schema`] and `docs/results.md`).
+//!
+//! Every increment appends one row to each `/history` dataset, its contact
+//! points to `/patch` (increment i owns rows `offsets[i]..offsets[i + 1]`),
+//! and, when due, one displacement frame to `/mesh/displacement`. All
+//! growing datasets are chunked along their first axis and compressed with
+//! shuffle + deflate. The reference mesh is a static VTKHDF 1.0
+//! UnstructuredGrid in `/VTKHDF`; at `finish` the last displacement frame is
+//! also written to `/VTKHDF/PointData/displacement` (mm).
+//!
+//! Displacement frames: the writer decides. The caller passes the nodal
+//! displacement (3 n_nodes values, mm, node-major) whenever it has it,
+//! ideally every increment; increment i (0-based) is stored when
+//! `(i + 1) % stride == 0`, and the last increment that came with a
+//! displacement is always stored, by `finish`. Stride 0 stores only that
+//! last one. The writer keeps a copy of the latest displacement for this.
+//!
+//! Crash safety: everything goes to `<final>.partial`; `finish` closes it,
+//! syncs it to disk and renames it to the final name, atomically replacing
+//! any file there. Dropping an unfinished writer closes the `.partial` file
+//! and leaves it for post-mortem; the final name is never touched.
+
+use super::schema::{self, attr, vtkhdf};
+use super::timestamp::rfc3339_utc;
+use super::{Result, ResultError};
+use hdf5::types::{FixedAscii, VarLenUnicode};
+use hdf5::{
+    Dataset, Extent, Extents, Group, H5Type, Hyperslab, Location, SimpleExtents, SliceOrIndex,
+};
+use ndarray::{Array1, ArrayView, ArrayView1, ArrayView2, Dimension};
+use spp_solver::mesh::Mesh;
+use spp_solver::spp::record::{ContactPointRecord, IncrementRecord};
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// Deflate level: 4 is near the best ratio for f64 columns at a fraction
+/// of the cost of 9.
+const DEFLATE: u8 = 4;
+/// Rows per chunk of the `/history` datasets (a run has 10^2 - 10^4 rows).
+const HISTORY_CHUNK: usize = 256;
+/// Rows per chunk of the `/patch` datasets.
+const PATCH_CHUNK: usize = 4096;
+/// Nodes per chunk of a displacement frame (1.5 MiB of f64 at most).
+const FRAME_CHUNK_NODES: usize = 65_536;
+
+/// Writes one run; see the module docs. Not `Send`-shared: one thread.
+pub struct ResultWriter {
+    final_path: PathBuf,
+    partial_path: PathBuf,
+    file: hdf5::File,
+    ds: Datasets,
+    n_nodes: usize,
+    stride: usize,
+    n_increments: usize,
+    n_points: u64,
+    /// The latest displacement passed to `append`, its increment, and
+    /// whether it is already in `/mesh/displacement`.
+    latest: Option<(usize, Vec<f64>, bool)>,
+}
+
+/// Open handles of the growing datasets; dropped before the file closes.
+struct Datasets {
+    history_f64: Vec<Dataset>,
+    n_contact: Dataset,
+    newton_iterations: Dataset,
+    reaction: Dataset,
+    patch: PatchDatasets,
+    displacement: Dataset,
+    displacement_increment: Dataset,
+}
+
+struct PatchDatasets {
+    offsets: Dataset,
+    node: Dataset,
+    position: Dataset,
+    pressure: Dataset,
+    traction: Dataset,
+    slip: Dataset,
+    state: Dataset,
+}
+
+impl ResultWriter {
+    /// Opens `<final_path>.partial` (truncating a stale one), writes the
+    /// root attributes, the reference mesh, and empty growing datasets.
+    /// `params_json` must be valid JSON; it is stored verbatim.
+    pub fn create(
+        final_path: &Path,
+        params_json: &str,
+        mesh: &Mesh,
+        displacement_stride: usize,
+    ) -> Result<Self> {
+        let partial_path = partial_path(final_path);
+        let err = |source| ResultError::Hdf5 {
+            path: partial_path.clone(),
+            source,
+        };
+        serde_json::from_str::<serde_json::Value>(params_json).map_err(|source| {
+            ResultError::Params {
+                path: partial_path.clone(),
+                source,
+            }
+        })?;
+        if mesh.element_body.len() != mesh.n_elements() {
+            return Err(ResultError::MeshBody {
+                path: partial_path.clone(),
+                n_elements: mesh.n_elements(),
+                n_body: mesh.element_body.len(),
+            });
+        }
+        let file = hdf5::File::create(&partial_path).map_err(err)?;
+        let build = || -> hdf5::Result<Self> {
+            write_root_attributes(&file, params_json)?;
+            write_vtkhdf(&file.create_group(schema::VTKHDF)?, mesh)?;
+            let history = file.create_group(schema::HISTORY)?;
+            let history_f64 = schema::HISTORY_F64
+                .iter()
+                .map(|c| growing::<f64>(&history, c.name, &[], HISTORY_CHUNK, c.units))
+                .collect::<hdf5::Result<_>>()?;
+            let n_contact = growing::<u32>(&history, schema::N_CONTACT, &[], HISTORY_CHUNK, "-")?;
+            let newton_iterations =
+                growing::<u32>(&history, schema::NEWTON_ITERATIONS, &[], HISTORY_CHUNK, "-")?;
+            let reaction = growing::<f64>(&history, schema::REACTION, &[3], HISTORY_CHUNK, "N")?;
+            let patch = PatchDatasets::create(&file.create_group(schema::PATCH)?)?;
+            let mesh_group = file.create_group(schema::MESH)?;
+            string_attr(
+                &mesh_group,
+                "reference_mesh",
+                &format!("/{}", schema::VTKHDF),
+            )?;
+            let frame = [mesh.n_nodes(), 3];
+            let displacement =
+                growing::<f64>(&mesh_group, schema::mesh::DISPLACEMENT, &frame, 1, "mm")?;
+            displacement
+                .new_attr::<u64>()
+                .create(attr::DISPLACEMENT_STRIDE)?
+                .write_scalar(&(displacement_stride as u64))?;
+            let displacement_increment = growing::<u64>(
+                &mesh_group,
+                schema::mesh::DISPLACEMENT_INCREMENT,
+                &[],
+                HISTORY_CHUNK,
+                "-",
+            )?;
+            Ok(Self {
+                final_path: final_path.to_path_buf(),
+                partial_path: partial_path.clone(),
+                file: file.clone(),
+                ds: Datasets {
+                    history_f64,
+                    n_contact,
+                    newton_iterations,
+                    reaction,
+                    patch,
+                    displacement,
+                    displacement_increment,
+                },
+                n_nodes: mesh.n_nodes(),
+                stride: displacement_stride,
+                n_increments: 0,
+                n_points: 0,
+                latest: None,
+            })
+        };
+        build().map_err(err)
+    }
+
+    /// The `.partial` file being written.
+    pub fn partial_path(&self) -> &Path {
+        &self.partial_path
+    }
+
+    /// Increments appended so far.
+    pub fn n_increments(&self) -> usize {
+        self.n_increments
+    }
+
+    /// Appends increment `self.n_increments()`: one history row, its patch,
+    /// and its displacement frame if due (module docs). `displacement`, if
+    /// given, must hold 3 values per node.
+    pub fn append(&mut self, record: &IncrementRecord, displacement: Option<&[f64]>) -> Result<()> {
+        let increment = self.n_increments;
+        if let Some(u) = displacement {
+            if u.len() != 3 * self.n_nodes {
+                return Err(ResultError::DisplacementLength {
+                    path: self.partial_path.clone(),
+                    increment,
+                    len: u.len(),
+                    n_nodes: self.n_nodes,
+                });
+            }
+        }
+        self.append_h5(record, displacement)
+            .map_err(|source| ResultError::Hdf5 {
+                path: self.partial_path.clone(),
+                source,
+            })
+    }
+
+    fn append_h5(&mut self, r: &IncrementRecord, displacement: Option<&[f64]>) -> hdf5::Result<()> {
+        let increment = self.n_increments;
+        let ds = &self.ds;
+        for (d, column) in ds.history_f64.iter().zip(&schema::HISTORY_F64) {
+            extend(d, ArrayView1::from(&[(column.value)(r)]))?;
+        }
+        extend(&ds.n_contact, ArrayView1::from(&[r.n_contact]))?;
+        extend(
+            &ds.newton_iterations,
+            ArrayView1::from(&[r.newton_iterations]),
+        )?;
+        extend(&ds.reaction, ArrayView2::from(&[r.reaction]))?;
+        ds.patch.append(r)?;
+        self.n_points += r.patch.len() as u64;
+        extend(&ds.patch.offsets, ArrayView1::from(&[self.n_points]))?;
+        self.n_increments += 1;
+        if let Some(u) = displacement {
+            // Stride 0: never due (n.is_multiple_of(0) is n == 0).
+            let due = (increment + 1).is_multiple_of(self.stride);
+            if due {
+                self.write_frame(increment, u)?;
+            }
+            match &mut self.latest {
+                Some((i, buffer, written)) => {
+                    buffer.copy_from_slice(u);
+                    (*i, *written) = (increment, due);
+                }
+                None => self.latest = Some((increment, u.to_vec(), due)),
+            }
+        }
+        Ok(())
+    }
+
+    fn write_frame(&self, increment: usize, u: &[f64]) -> hdf5::Result<()> {
+        let frame = ArrayView::from_shape((1, self.n_nodes, 3), u)?;
+        extend(&self.ds.displacement, frame)?;
+        extend(
+            &self.ds.displacement_increment,
+            ArrayView1::from(&[increment as u64]),
+        )
+    }
+
+    /// Writes the pending last frame, closes the file, syncs it, and renames
+    /// it to the final path, which it returns.
+    pub fn finish(self) -> Result<PathBuf> {
+        let h5 = |source| ResultError::Hdf5 {
+            path: self.partial_path.clone(),
+            source,
+        };
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| ResultError::Io { path, source }
+        };
+        if let Some((increment, u, written)) = &self.latest {
+            if !written {
+                self.write_frame(*increment, u).map_err(h5)?;
+            }
+            let point_data = self
+                .file
+                .group(&format!("{}/{}", schema::VTKHDF, vtkhdf::POINT_DATA))
+                .map_err(h5)?;
+            let last =
+                ArrayView::from_shape((self.n_nodes, 3), u.as_slice()).map_err(|e| h5(e.into()))?;
+            compressed(&point_data, vtkhdf::DISPLACEMENT, last, "mm").map_err(h5)?;
+        }
+        self.file.flush().map_err(h5)?;
+        let Self {
+            final_path,
+            partial_path,
+            file,
+            ds,
+            ..
+        } = self;
+        // Close every object of the file first, or H5Fclose only defers.
+        drop(ds);
+        file.close().map_err(|source| ResultError::Hdf5 {
+            path: partial_path.clone(),
+            source,
+        })?;
+        std::fs::File::open(&partial_path)
+            .and_then(|f| f.sync_all())
+            .map_err(io(&partial_path))?;
+        std::fs::rename(&partial_path, &final_path).map_err(io(&final_path))?;
+        // Make the rename itself durable; a failure here loses nothing.
+        if let Some(dir) = final_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
+        }
+        Ok(final_path)
+    }
+}
+
+impl PatchDatasets {
+    fn create(g: &Group) -> hdf5::Result<Self> {
+        use schema::patch as p;
+        let offsets = growing::<u64>(g, p::OFFSETS, &[], HISTORY_CHUNK, "-")?;
+        extend(&offsets, ArrayView1::from(&[0u64]))?;
+        let state = growing::<u8>(g, p::STATE, &[], PATCH_CHUNK, "-")?;
+        string_attr(&state, attr::STATE_CODES, schema::STATE_CODES)?;
+        Ok(Self {
+            offsets,
+            node: growing::<u32>(g, p::NODE, &[], PATCH_CHUNK, "-")?,
+            position: growing::<f64>(g, p::POSITION, &[3], PATCH_CHUNK, "mm")?,
+            pressure: growing::<f64>(g, p::PRESSURE, &[], PATCH_CHUNK, "MPa")?,
+            traction: growing::<f64>(g, p::TRACTION, &[3], PATCH_CHUNK, "MPa")?,
+            slip: growing::<f64>(g, p::SLIP, &[3], PATCH_CHUNK, "mm")?,
+            state,
+        })
+    }
+
+    /// Appends the patch of `r` (not the offset).
+    fn append(&self, r: &IncrementRecord) -> hdf5::Result<()> {
+        let pts = &r.patch;
+        if pts.is_empty() {
+            return Ok(());
+        }
+        let rows = |f: fn(&ContactPointRecord) -> [f64; 3]| pts.iter().map(f).collect::<Vec<_>>();
+        let node: Array1<u32> = pts.iter().map(|p| p.node).collect();
+        let pressure: Array1<f64> = pts.iter().map(|p| p.pressure).collect();
+        let state: Array1<u8> = pts.iter().map(|p| p.state as u8).collect();
+        extend(&self.node, node.view())?;
+        extend(
+            &self.position,
+            ArrayView2::from(rows(|p| p.position).as_slice()),
+        )?;
+        extend(&self.pressure, pressure.view())?;
+        extend(
+            &self.traction,
+            ArrayView2::from(rows(|p| p.traction).as_slice()),
+        )?;
+        extend(&self.slip, ArrayView2::from(rows(|p| p.slip).as_slice()))?;
+        extend(&self.state, state.view())
+    }
+}
+
+/// `<final>.partial`, in the same directory so that the rename is atomic.
+fn partial_path(final_path: &Path) -> PathBuf {
+    let mut name = OsString::from(final_path.as_os_str());
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+fn write_root_attributes(file: &hdf5::File, params_json: &str) -> hdf5::Result<()> {
+    string_attr(file, attr::SCHEMA, schema::SCHEMA)?;
+    string_attr(file, attr::SOLVER_VERSION, env!("CARGO_PKG_VERSION"))?;
+    string_attr(file, attr::GIT_COMMIT, env!("SPP_GIT_COMMIT"))?;
+    string_attr(file, attr::CREATED, &rfc3339_utc(SystemTime::now()))?;
+    string_attr(file, attr::PARAMS, params_json)?;
+    string_attr(file, attr::UNITS, schema::UNITS_JSON)
+}
+
+/// The static VTKHDF 1.0 UnstructuredGrid of the reference mesh: one
+/// partition, int64 ids, hexahedra (VTK type 12), `CellData/body`.
+fn write_vtkhdf(g: &Group, mesh: &Mesh) -> hdf5::Result<()> {
+    let version = ArrayView1::from(&[1i64, 0]);
+    g.new_attr_builder()
+        .with_data(version)
+        .create(vtkhdf::VERSION)?;
+    // Fixed-length, null-padded ASCII, as VTK itself writes `Type`.
+    let kind = FixedAscii::<16>::from_ascii(vtkhdf::UNSTRUCTURED_GRID)
+        .map_err(|e| hdf5::Error::from(e.to_string()))?;
+    g.new_attr::<FixedAscii<16>>()
+        .create(vtkhdf::TYPE)?
+        .write_scalar(&kind)?;
+    let (n, m) = (mesh.n_nodes() as i64, mesh.n_elements() as i64);
+    for (name, count) in [
+        (vtkhdf::NUMBER_OF_POINTS, n),
+        (vtkhdf::NUMBER_OF_CELLS, m),
+        (vtkhdf::NUMBER_OF_CONNECTIVITY_IDS, 8 * m),
+    ] {
+        g.new_dataset_builder().with_data(&[count]).create(name)?;
+    }
+    compressed(
+        g,
+        vtkhdf::POINTS,
+        ArrayView2::from(mesh.nodes.as_slice()),
+        "mm",
+    )?;
+    let connectivity: Array1<i64> = mesh.elements.iter().flatten().map(|&a| a as i64).collect();
+    compressed(g, vtkhdf::CONNECTIVITY, connectivity.view(), "-")?;
+    let offsets: Array1<i64> = (0..=m).map(|k| 8 * k).collect();
+    compressed(g, vtkhdf::OFFSETS, offsets.view(), "-")?;
+    let types = Array1::from_elem(mesh.n_elements(), vtkhdf::HEXAHEDRON);
+    compressed(g, vtkhdf::TYPES, types.view(), "-")?;
+    let cell_data = g.create_group(vtkhdf::CELL_DATA)?;
+    let body = ArrayView1::from(mesh.element_body.as_slice());
+    compressed(&cell_data, vtkhdf::BODY, body, "-")?;
+    g.create_group(vtkhdf::POINT_DATA)?;
+    Ok(())
+}
+
+/// An empty dataset of rows of shape `row`, growing along its first axis,
+/// chunked `chunk_rows` rows at a time, shuffle + deflate, with `units`.
+fn growing<T: H5Type>(
+    g: &Group,
+    name: &str,
+    row: &[usize],
+    chunk_rows: usize,
+    units: &str,
+) -> hdf5::Result<Dataset> {
+    let mut extents = vec![Extent::resizable(0)];
+    extents.extend(row.iter().map(|&d| Extent::fixed(d)));
+    let mut chunk = vec![chunk_rows];
+    // One frame of a big mesh is split along the nodes; chunk dims >= 1.
+    chunk.extend(row.iter().map(|&d| d.clamp(1, FRAME_CHUNK_NODES)));
+    let ds = g
+        .new_dataset::<T>()
+        .chunk(chunk)
+        .shuffle()
+        .deflate(DEFLATE)
+        .shape(Extents::Simple(SimpleExtents::from_vec(extents)))
+        .create(name)?;
+    string_attr(&ds, attr::DATASET_UNITS, units)?;
+    Ok(ds)
+}
+
+/// A fixed-size compressed dataset holding `data`, with `units`.
+fn compressed<T: H5Type, D: Dimension>(
+    g: &Group,
+    name: &str,
+    data: ArrayView<T, D>,
+    units: &str,
+) -> hdf5::Result<Dataset> {
+    let ds = if data.is_empty() {
+        // Zero-sized chunks are invalid: store an empty array contiguously.
+        g.new_dataset_builder().with_data(data).create(name)?
+    } else {
+        let chunk: Vec<usize> = data
+            .shape()
+            .iter()
+            .map(|&d| d.min(FRAME_CHUNK_NODES))
+            .collect();
+        g.new_dataset_builder()
+            .with_data(data)
+            .chunk(chunk)
+            .shuffle()
+            .deflate(DEFLATE)
+            .create(name)?
+    };
+    string_attr(&ds, attr::DATASET_UNITS, units)?;
+    Ok(ds)
+}
+
+/// Appends `block` (rows along axis 0) to the growing dataset `ds`.
+fn extend<T: H5Type, D: Dimension>(ds: &Dataset, block: ArrayView<T, D>) -> hdf5::Result<()> {
+    let k = block.shape()[0];
+    if k == 0 {
+        return Ok(());
+    }
+    let mut shape = ds.shape();
+    let n0 = shape[0];
+    shape[0] += k;
+    ds.resize(&shape)?;
+    let mut rows: Vec<SliceOrIndex> = vec![(n0..n0 + k).into()];
+    rows.extend(shape[1..].iter().map(|_| SliceOrIndex::from(..)));
+    ds.write_slice(block, Hyperslab::from(rows))
+}
+
+fn string_attr(loc: &Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let value: VarLenUnicode = value
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&value)
+}
