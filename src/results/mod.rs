@@ -13,6 +13,7 @@
 // tests of this module until the driver and the service call them.
 #![allow(dead_code)]
 
+mod h5;
 pub mod reader;
 pub mod schema;
 mod timestamp;
