@@ -4,7 +4,7 @@
 //! static VTKHDF 1.0 UnstructuredGrid (one partition, int64 ids, VTK
 //! hexahedra, `CellData/body`), the layout ParaView's VTKHDF reader opens.
 
-use super::schema::{attr, vtkhdf};
+use super::schema::{attr, vtkhdf, DatasetSpec};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{
     Dataset, Extent, Extents, Group, H5Type, Hyperslab, Location, SimpleExtents, SliceOrIndex,
@@ -39,33 +39,28 @@ pub(super) fn write_vtkhdf(g: &Group, mesh: &Mesh) -> hdf5::Result<()> {
     ] {
         g.new_dataset_builder().with_data(&[count]).create(name)?;
     }
-    compressed(
-        g,
-        vtkhdf::POINTS,
-        ArrayView2::from(mesh.nodes.as_slice()),
-        "mm",
-    )?;
+    compressed(g, vtkhdf::POINTS, ArrayView2::from(mesh.nodes.as_slice()))?;
     let connectivity: Array1<i64> = mesh.elements.iter().flatten().map(|&a| a as i64).collect();
-    compressed(g, vtkhdf::CONNECTIVITY, connectivity.view(), "-")?;
+    compressed(g, vtkhdf::CONNECTIVITY, connectivity.view())?;
     let offsets: Array1<i64> = (0..=m).map(|k| 8 * k).collect();
-    compressed(g, vtkhdf::OFFSETS, offsets.view(), "-")?;
+    compressed(g, vtkhdf::OFFSETS, offsets.view())?;
     let types = Array1::from_elem(mesh.n_elements(), vtkhdf::HEXAHEDRON);
-    compressed(g, vtkhdf::TYPES, types.view(), "-")?;
+    compressed(g, vtkhdf::TYPES, types.view())?;
     let cell_data = g.create_group(vtkhdf::CELL_DATA)?;
     let body = ArrayView1::from(mesh.element_body.as_slice());
-    compressed(&cell_data, vtkhdf::BODY, body, "-")?;
+    compressed(&cell_data, vtkhdf::BODY, body)?;
     g.create_group(vtkhdf::POINT_DATA)?;
     Ok(())
 }
 
-/// An empty dataset of rows of shape `row`, growing along its first axis,
-/// chunked `chunk_rows` rows at a time, shuffle + deflate, with `units`.
+/// An empty dataset `spec` of rows of shape `row`, growing along its first
+/// axis, chunked `chunk_rows` rows at a time, shuffle + deflate, with the
+/// `units` attribute of `spec`.
 pub(super) fn growing<T: H5Type>(
     g: &Group,
-    name: &str,
+    spec: DatasetSpec,
     row: &[usize],
     chunk_rows: usize,
-    units: &str,
 ) -> hdf5::Result<Dataset> {
     let mut extents = vec![Extent::resizable(0)];
     extents.extend(row.iter().map(|&d| Extent::fixed(d)));
@@ -78,21 +73,20 @@ pub(super) fn growing<T: H5Type>(
         .shuffle()
         .deflate(DEFLATE)
         .shape(Extents::Simple(SimpleExtents::from_vec(extents)))
-        .create(name)?;
-    string_attr(&ds, attr::DATASET_UNITS, units)?;
+        .create(spec.name)?;
+    string_attr(&ds, attr::DATASET_UNITS, spec.units)?;
     Ok(ds)
 }
 
-/// A fixed-size compressed dataset holding `data`, with `units`.
+/// A fixed-size compressed dataset `spec` holding `data`.
 pub(super) fn compressed<T: H5Type, D: Dimension>(
     g: &Group,
-    name: &str,
+    spec: DatasetSpec,
     data: ArrayView<T, D>,
-    units: &str,
 ) -> hdf5::Result<Dataset> {
     let ds = if data.is_empty() {
         // Zero-sized chunks are invalid: store an empty array contiguously.
-        g.new_dataset_builder().with_data(data).create(name)?
+        g.new_dataset_builder().with_data(data).create(spec.name)?
     } else {
         let chunk: Vec<usize> = data
             .shape()
@@ -104,9 +98,9 @@ pub(super) fn compressed<T: H5Type, D: Dimension>(
             .chunk(chunk)
             .shuffle()
             .deflate(DEFLATE)
-            .create(name)?
+            .create(spec.name)?
     };
-    string_attr(&ds, attr::DATASET_UNITS, units)?;
+    string_attr(&ds, attr::DATASET_UNITS, spec.units)?;
     Ok(ds)
 }
 

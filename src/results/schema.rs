@@ -35,6 +35,8 @@ pub mod attr {
     pub const DATASET_UNITS: &str = "units";
     /// On `/patch/state`: the meaning of its codes.
     pub const STATE_CODES: &str = "codes";
+    /// On `/mesh`: where the reference mesh is, `/VTKHDF`.
+    pub const REFERENCE_MESH: &str = "reference_mesh";
     /// On `/mesh/displacement`: the stride the frames were taken with.
     pub const DISPLACEMENT_STRIDE: &str = "stride";
 }
@@ -56,12 +58,29 @@ pub const MESH: &str = "mesh";
 /// ParaView opens directly (it must sit at the file root).
 pub const VTKHDF: &str = "VTKHDF";
 
+/// A dataset: its name in its group and the value of its `units` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DatasetSpec {
+    pub name: &'static str,
+    pub units: &'static str,
+}
+
+const fn spec(name: &'static str, units: &'static str) -> DatasetSpec {
+    DatasetSpec { name, units }
+}
+
 /// One f64 column of `/history`.
 pub struct Column {
     pub name: &'static str,
     pub units: &'static str,
     pub meaning: &'static str,
     pub value: fn(&IncrementRecord) -> f64,
+}
+
+impl Column {
+    pub const fn spec(&self) -> DatasetSpec {
+        spec(self.name, self.units)
+    }
 }
 
 /// The f64 columns of `/history`, each a 1-D dataset of n_increments.
@@ -81,59 +100,66 @@ pub const HISTORY_F64: [Column; 11] = [
 ];
 
 /// `/history/n_contact` (u32, n_increments): points in stick or slip.
-pub const N_CONTACT: &str = "n_contact";
+pub const N_CONTACT: DatasetSpec = spec("n_contact", "-");
 /// `/history/newton_iterations` (u32, n_increments).
-pub const NEWTON_ITERATIONS: &str = "newton_iterations";
+pub const NEWTON_ITERATIONS: DatasetSpec = spec("newton_iterations", "-");
 /// `/history/reaction` (f64, n_increments x 3): [x, y, z] reaction force
 /// on the driven face, N.
-pub const REACTION: &str = "reaction";
+pub const REACTION: DatasetSpec = spec("reaction", "N");
 
 /// Datasets of `/patch`. The contact points of increment i are rows
 /// `offsets[i]..offsets[i + 1]` of every other dataset of the group.
 pub mod patch {
+    use super::{spec, DatasetSpec};
+
     /// u64, n_increments + 1, `offsets[0] = 0`, non-decreasing.
-    pub const OFFSETS: &str = "offsets";
+    pub const OFFSETS: DatasetSpec = spec("offsets", "-");
     /// u32, k: the slave-facet node nearest to the point.
-    pub const NODE: &str = "node";
+    pub const NODE: DatasetSpec = spec("node", "-");
     /// f64, k x 3, mm: current position.
-    pub const POSITION: &str = "position";
+    pub const POSITION: DatasetSpec = spec("position", "mm");
     /// f64, k, MPa: contact pressure (>= 0; adhesion makes it negative).
-    pub const PRESSURE: &str = "pressure";
+    pub const PRESSURE: DatasetSpec = spec("pressure", "MPa");
     /// f64, k x 3, MPa: tangential traction on the lower pillar.
-    pub const TRACTION: &str = "traction";
+    pub const TRACTION: DatasetSpec = spec("traction", "MPa");
     /// f64, k x 3, mm: slip increment, upper surface relative to lower.
-    pub const SLIP: &str = "slip";
+    pub const SLIP: DatasetSpec = spec("slip", "mm");
     /// u8, k: [`super::STATE_CODES`].
-    pub const STATE: &str = "state";
+    pub const STATE: DatasetSpec = spec("state", "-");
 }
 
 /// Datasets of `/mesh`.
 pub mod mesh {
+    use super::{spec, DatasetSpec};
+
     /// f64, n_frames x n_nodes x 3, mm: nodal displacement frames.
-    pub const DISPLACEMENT: &str = "displacement";
+    pub const DISPLACEMENT: DatasetSpec = spec("displacement", "mm");
     /// u64, n_frames: the increment (row of `/history`) of each frame.
-    pub const DISPLACEMENT_INCREMENT: &str = "displacement_increment";
+    pub const DISPLACEMENT_INCREMENT: DatasetSpec = spec("displacement_increment", "-");
 }
 
 /// Names inside `/VTKHDF`.
 pub mod vtkhdf {
+    use super::{spec, DatasetSpec};
+
+    /// NumberOf* datasets carry no `units` attribute.
     pub const VERSION: &str = "Version";
     pub const TYPE: &str = "Type";
     pub const UNSTRUCTURED_GRID: &str = "UnstructuredGrid";
     pub const NUMBER_OF_POINTS: &str = "NumberOfPoints";
     pub const NUMBER_OF_CELLS: &str = "NumberOfCells";
     pub const NUMBER_OF_CONNECTIVITY_IDS: &str = "NumberOfConnectivityIds";
-    pub const POINTS: &str = "Points";
-    pub const CONNECTIVITY: &str = "Connectivity";
-    pub const OFFSETS: &str = "Offsets";
-    pub const TYPES: &str = "Types";
+    pub const POINTS: DatasetSpec = spec("Points", "mm");
+    pub const CONNECTIVITY: DatasetSpec = spec("Connectivity", "-");
+    pub const OFFSETS: DatasetSpec = spec("Offsets", "-");
+    pub const TYPES: DatasetSpec = spec("Types", "-");
     pub const CELL_DATA: &str = "CellData";
     pub const POINT_DATA: &str = "PointData";
     /// `CellData/body` (u8): 0 bottom body, 1 top body.
-    pub const BODY: &str = "body";
+    pub const BODY: DatasetSpec = spec("body", "-");
     /// `PointData/displacement` (f64, n x 3, mm): the last frame, written
     /// by `finish`, for ParaView's "Warp By Vector".
-    pub const DISPLACEMENT: &str = "displacement";
+    pub const DISPLACEMENT: DatasetSpec = spec("displacement", "mm");
     /// VTK_HEXAHEDRON.
     pub const HEXAHEDRON: u8 = 12;
 }
@@ -145,7 +171,7 @@ mod tests {
     #[test]
     fn results_schema_names_are_unique_and_units_json_parses() {
         let mut names: Vec<&str> = HISTORY_F64.iter().map(|c| c.name).collect();
-        names.extend([N_CONTACT, NEWTON_ITERATIONS, REACTION]);
+        names.extend([N_CONTACT, NEWTON_ITERATIONS, REACTION].map(|d| d.name));
         let n = names.len();
         names.sort();
         names.dedup();

@@ -38,7 +38,8 @@ const HISTORY_CHUNK: usize = 256;
 /// Rows per chunk of the `/patch` datasets.
 const PATCH_CHUNK: usize = 4096;
 
-/// Writes one run; see the module docs. Not `Send`-shared: one thread.
+/// Writes one run; see the module docs. Use it from one thread: HDF5
+/// serializes all calls anyway.
 pub struct ResultWriter {
     final_path: PathBuf,
     partial_path: PathBuf,
@@ -109,22 +110,21 @@ impl ResultWriter {
             let history = file.create_group(schema::HISTORY)?;
             let history_f64 = schema::HISTORY_F64
                 .iter()
-                .map(|c| growing::<f64>(&history, c.name, &[], HISTORY_CHUNK, c.units))
+                .map(|c| growing::<f64>(&history, c.spec(), &[], HISTORY_CHUNK))
                 .collect::<hdf5::Result<_>>()?;
-            let n_contact = growing::<u32>(&history, schema::N_CONTACT, &[], HISTORY_CHUNK, "-")?;
+            let n_contact = growing::<u32>(&history, schema::N_CONTACT, &[], HISTORY_CHUNK)?;
             let newton_iterations =
-                growing::<u32>(&history, schema::NEWTON_ITERATIONS, &[], HISTORY_CHUNK, "-")?;
-            let reaction = growing::<f64>(&history, schema::REACTION, &[3], HISTORY_CHUNK, "N")?;
+                growing::<u32>(&history, schema::NEWTON_ITERATIONS, &[], HISTORY_CHUNK)?;
+            let reaction = growing::<f64>(&history, schema::REACTION, &[3], HISTORY_CHUNK)?;
             let patch = PatchDatasets::create(&file.create_group(schema::PATCH)?)?;
             let mesh_group = file.create_group(schema::MESH)?;
             string_attr(
                 &mesh_group,
-                "reference_mesh",
+                attr::REFERENCE_MESH,
                 &format!("/{}", schema::VTKHDF),
             )?;
             let frame = [mesh.n_nodes(), 3];
-            let displacement =
-                growing::<f64>(&mesh_group, schema::mesh::DISPLACEMENT, &frame, 1, "mm")?;
+            let displacement = growing::<f64>(&mesh_group, schema::mesh::DISPLACEMENT, &frame, 1)?;
             displacement
                 .new_attr::<u64>()
                 .create(attr::DISPLACEMENT_STRIDE)?
@@ -134,7 +134,6 @@ impl ResultWriter {
                 schema::mesh::DISPLACEMENT_INCREMENT,
                 &[],
                 HISTORY_CHUNK,
-                "-",
             )?;
             Ok(Self {
                 final_path: final_path.to_path_buf(),
@@ -171,7 +170,9 @@ impl ResultWriter {
 
     /// Appends increment `self.n_increments()`: one history row, its patch,
     /// and its displacement frame if due (module docs). `displacement`, if
-    /// given, must hold 3 values per node.
+    /// given, must hold 3 values per node; a wrong length is refused before
+    /// anything is written. After an HDF5 error the datasets may differ in
+    /// length: drop the writer (the `.partial` file stays, never the final).
     pub fn append(&mut self, record: &IncrementRecord, displacement: Option<&[f64]>) -> Result<()> {
         let increment = self.n_increments;
         if let Some(u) = displacement {
@@ -254,7 +255,7 @@ impl ResultWriter {
                 .map_err(h5)?;
             let last =
                 ArrayView::from_shape((self.n_nodes, 3), u.as_slice()).map_err(|e| h5(e.into()))?;
-            compressed(&point_data, vtkhdf::DISPLACEMENT, last, "mm").map_err(h5)?;
+            compressed(&point_data, vtkhdf::DISPLACEMENT, last).map_err(h5)?;
         }
         self.file.flush().map_err(h5)?;
         let Self {
@@ -285,17 +286,17 @@ impl ResultWriter {
 impl PatchDatasets {
     fn create(g: &Group) -> hdf5::Result<Self> {
         use schema::patch as p;
-        let offsets = growing::<u64>(g, p::OFFSETS, &[], HISTORY_CHUNK, "-")?;
+        let offsets = growing::<u64>(g, p::OFFSETS, &[], HISTORY_CHUNK)?;
         extend(&offsets, ArrayView1::from(&[0u64]))?;
-        let state = growing::<u8>(g, p::STATE, &[], PATCH_CHUNK, "-")?;
+        let state = growing::<u8>(g, p::STATE, &[], PATCH_CHUNK)?;
         string_attr(&state, attr::STATE_CODES, schema::STATE_CODES)?;
         Ok(Self {
             offsets,
-            node: growing::<u32>(g, p::NODE, &[], PATCH_CHUNK, "-")?,
-            position: growing::<f64>(g, p::POSITION, &[3], PATCH_CHUNK, "mm")?,
-            pressure: growing::<f64>(g, p::PRESSURE, &[], PATCH_CHUNK, "MPa")?,
-            traction: growing::<f64>(g, p::TRACTION, &[3], PATCH_CHUNK, "MPa")?,
-            slip: growing::<f64>(g, p::SLIP, &[3], PATCH_CHUNK, "mm")?,
+            node: growing::<u32>(g, p::NODE, &[], PATCH_CHUNK)?,
+            position: growing::<f64>(g, p::POSITION, &[3], PATCH_CHUNK)?,
+            pressure: growing::<f64>(g, p::PRESSURE, &[], PATCH_CHUNK)?,
+            traction: growing::<f64>(g, p::TRACTION, &[3], PATCH_CHUNK)?,
+            slip: growing::<f64>(g, p::SLIP, &[3], PATCH_CHUNK)?,
             state,
         })
     }

@@ -133,7 +133,7 @@ fn results_mesh_is_vtkhdf_and_frames_follow_the_stride() {
         ));
     }
     let last = g
-        .dataset(&format!("PointData/{}", vtkhdf::DISPLACEMENT))
+        .dataset(&format!("PointData/{}", vtkhdf::DISPLACEMENT.name))
         .unwrap();
     assert!(same(&last.read_raw::<f64>().unwrap(), &displacement(4, n)));
     std::fs::remove_dir_all(dir).unwrap();
