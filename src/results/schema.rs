@@ -6,8 +6,11 @@
 //!
 //! Units: length mm, force N, stress MPa (= N/mm^2), time s, area mm^2.
 //! Axes: x lateral, y shear (sliding direction), z normal (vertical).
-//! Signs: `shear_force`, `normal_force`, `lateral_force` are the y, z, x
-//! components of the reaction force on the driven (top) face;
+//! Signs: `reaction` is the force the driver applies to the top body through
+//! the driven (top) face, [x, y, z]; `shear_force` = reaction y (> 0 while
+//! the driver pushes the top pillar against the bottom one), `normal_force`
+//! = -reaction z (> 0 compressive, < 0 tensile), `lateral_force` =
+//! reaction x, exactly as `IncrementRecord`'s accessors define them;
 //! `CN` and `CS` are magnitudes (>= 0) of the resultant contact force on the
 //! lower pillar.
 
@@ -90,7 +93,7 @@ pub const HISTORY_F64: [Column; 11] = [
     Column { name: "u", units: "mm", meaning: "driver displacement of the top face in y", value: |r| r.u },
     Column { name: "u_contact", units: "mm", meaning: "u from first contact; NaN before contact", value: |r| r.u_contact },
     Column { name: "shear_force", units: "N", meaning: "reaction y on the driven face", value: |r| r.shear_force() },
-    Column { name: "normal_force", units: "N", meaning: "reaction z on the driven face", value: |r| r.normal_force() },
+    Column { name: "normal_force", units: "N", meaning: "-reaction z on the driven face; > 0 compressive", value: |r| r.normal_force() },
     Column { name: "lateral_force", units: "N", meaning: "reaction x on the driven face", value: |r| r.lateral_force() },
     Column { name: "CN", units: "N", meaning: "magnitude of the resultant normal contact force on the lower pillar", value: |r| r.contact_normal_force },
     Column { name: "CS", units: "N", meaning: "magnitude of the resultant tangential contact force on the lower pillar", value: |r| r.contact_shear_force },
@@ -103,8 +106,8 @@ pub const HISTORY_F64: [Column; 11] = [
 pub const N_CONTACT: DatasetSpec = spec("n_contact", "-");
 /// `/history/newton_iterations` (u32, n_increments).
 pub const NEWTON_ITERATIONS: DatasetSpec = spec("newton_iterations", "-");
-/// `/history/reaction` (f64, n_increments x 3): [x, y, z] reaction force
-/// on the driven face, N.
+/// `/history/reaction` (f64, n_increments x 3): [x, y, z] force the driver
+/// applies to the top body through the driven face, N.
 pub const REACTION: DatasetSpec = spec("reaction", "N");
 
 /// Datasets of `/patch`. The contact points of increment i are rows

@@ -167,6 +167,11 @@ fn results_round_trip_root_attributes_and_history() {
         history.column("shear_force").unwrap(),
         [1.0, 2.0, 3.0, 4.0, 5.0]
     );
+    // normal_force = -reaction z (compressive positive), reaction z = -2 - i.
+    assert_eq!(
+        history.column("normal_force").unwrap(),
+        [2.0, 3.0, 4.0, 5.0, 6.0]
+    );
     assert_eq!(history.columns[0].units, "s");
     std::fs::remove_dir_all(dir).unwrap();
 }
