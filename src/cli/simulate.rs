@@ -5,7 +5,7 @@ use super::geometry::GeometryArgs;
 use clap::Args;
 use spp_solver::contact::law::Adhesion;
 use spp_solver::nonlinear::Control;
-use spp_solver::spp::{run_spp, SppParams};
+use spp_solver::spp::{run_spp, LinearSolverChoice, SppParams};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -43,9 +43,9 @@ pub struct SimulateArgs {
     /// Contact between each pillar tip and the opposite substrate.
     #[arg(long)]
     pub tip_contact: bool,
-    /// Factor the tangent by LU every iteration (slower; for comparison).
-    #[arg(long)]
-    pub direct_lu: bool,
+    /// Linear solver: lagged-lu (default), lagged-cholesky or lu.
+    #[arg(long, default_value = "lagged-lu", value_parser = parse_linear_solver)]
+    pub linear_solver: LinearSolverChoice,
     /// Result file (HDF5).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -61,7 +61,7 @@ impl SimulateArgs {
             u_max: self.u_max,
             speed: self.speed,
             threads: self.threads,
-            direct_lu: self.direct_lu,
+            linear_solver: self.linear_solver,
             tip_contact: self.tip_contact,
             shear_strength: self.shear_strength,
             // 1 J/m^2 = 1e-3 N/mm.
@@ -74,12 +74,21 @@ impl SimulateArgs {
     }
 }
 
+fn parse_linear_solver(s: &str) -> Result<LinearSolverChoice, String> {
+    match s {
+        "lu" => Ok(LinearSolverChoice::Lu),
+        "lagged-lu" => Ok(LinearSolverChoice::LaggedLu),
+        "lagged-cholesky" => Ok(LinearSolverChoice::LaggedCholesky),
+        _ => Err(format!("unknown linear solver {s:?}: use lagged-lu, lagged-cholesky or lu")),
+    }
+}
+
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let params = args.params();
     let start = Instant::now();
     let run = run_spp(&params, |rec, _, report| {
         eprintln!(
-            "inc {:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  cut {}",
+            "inc {:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  cut {}  [asm {:.2}s fac {:.2}s sol {:.2}s]",
             report.increment,
             rec.u,
             rec.shear_force(),
@@ -89,7 +98,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             rec.n_contact,
             rec.stick_fraction,
             report.iterations,
-            report.cutbacks
+            report.cutbacks,
+            report.timings.assembly.as_secs_f64(),
+            report.timings.factorization.as_secs_f64(),
+            report.timings.solve.as_secs_f64()
         );
         Control::Continue
     })?;
@@ -106,7 +118,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     println!(
         "factorizations {}  GMRES iterations {}",
-        if args.direct_lu { s.newton_iterations } else { s.factorizations },
+        s.factorizations,
         s.gmres_iterations
     );
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());

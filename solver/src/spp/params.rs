@@ -38,9 +38,21 @@ pub struct SppParams {
     pub shear_strength: f64,
     /// Threads for assembly and factorization.
     pub threads: usize,
-    /// Factor the tangent by LU at every Newton iteration instead of reusing
-    /// a Cholesky factorization of its symmetric part under GMRES.
-    pub direct_lu: bool,
+    /// How the Newton systems are solved.
+    pub linear_solver: LinearSolverChoice,
+}
+
+/// Linear solver of the Newton systems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LinearSolverChoice {
+    /// A fresh sparse LU at every Newton iteration.
+    Lu,
+    /// GMRES preconditioned by a reused LU of an earlier tangent.
+    #[default]
+    LaggedLu,
+    /// GMRES preconditioned by a reused Cholesky factorization of the
+    /// symmetric part of an earlier tangent.
+    LaggedCholesky,
 }
 
 impl Default for SppParams {
@@ -60,7 +72,7 @@ impl Default for SppParams {
             adhesion: None,
             shear_strength: 0.0,
             threads: 1,
-            direct_lu: false,
+            linear_solver: LinearSolverChoice::default(),
         }
     }
 }

@@ -4,7 +4,7 @@
 //! peak is passed with small time steps, and a stop a margin after the
 //! pillars separate (or at u_max).
 
-use super::params::SppParams;
+use super::params::{LinearSolverChoice, SppParams};
 use super::record::{ContactPointRecord, IncrementRecord, PointState};
 use super::setup::spp_problem;
 use crate::contact::law::ContactState;
@@ -137,9 +137,19 @@ fn run_in_pool(
     // One factorization reused over many iterations: GMRES on the current
     // (unsymmetric) tangent, preconditioned by a Cholesky factorization of
     // its symmetric part; or a fresh LU every iteration.
-    let mut lagged = LaggedKrylov::new(SparseCholesky::new(params.threads), LaggedSettings::default());
+    let mut lagged_chol = LaggedKrylov::new(SparseCholesky::new(params.threads), LaggedSettings::default());
+    let unsymmetric = LaggedSettings {
+        symmetric_part: false,
+        refactor_above: 12,
+        ..LaggedSettings::default()
+    };
+    let mut lagged_lu = LaggedKrylov::new(SparseLu::new(params.threads), unsymmetric);
     let mut lu = SparseLu::new(params.threads);
-    let linear: &mut dyn LinearSolver = if params.direct_lu { &mut lu } else { &mut lagged };
+    let linear: &mut dyn LinearSolver = match params.linear_solver {
+        LinearSolverChoice::Lu => &mut lu,
+        LinearSolverChoice::LaggedLu => &mut lagged_lu,
+        LinearSolverChoice::LaggedCholesky => &mut lagged_chol,
+    };
     let newton = NewtonSettings {
         force_tolerance: 1e-7,
         energy_tolerance: 1e-14,
@@ -193,9 +203,12 @@ fn run_in_pool(
         verdict
     };
     solve_incrementally(&mut problem, linear, vec![0.0; n], &newton, &increments, &mut observer)?;
-    if !params.direct_lu {
-        run.summary.factorizations = lagged.stats.factorizations;
-        run.summary.gmres_iterations = lagged.stats.gmres_iterations;
-    }
+    let stats = match params.linear_solver {
+        LinearSolverChoice::Lu => None,
+        LinearSolverChoice::LaggedLu => Some(lagged_lu.stats),
+        LinearSolverChoice::LaggedCholesky => Some(lagged_chol.stats),
+    };
+    run.summary.factorizations = stats.map_or(run.summary.newton_iterations, |s| s.factorizations);
+    run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
     Ok(run)
 }
