@@ -247,7 +247,13 @@ pub fn evaluate(
 /// its anchor (re-expressed on the current facet); a slipping point's anchor
 /// moves to the projection of x_s + t_T / eps_T, so the elastic tangential
 /// gap equals the allowed one; an open point within reach anchors at its
-/// current closest point; a point out of reach forgets its history.
+/// current closest point. A point with no master facet within the edge
+/// tolerance but within the search distance of a master facet's extension
+/// (off the edge of the master surface) anchors at its closest point on the
+/// extended (extrapolated) facet, so that when sliding carries it onto the
+/// master it enters with its true tangential gap (and slips) instead of
+/// without history (frictionless for one increment). A point out of reach
+/// of even that forgets its history.
 pub fn commit(
     pair: &ContactPair,
     x: &[[f64; 3]],
@@ -256,12 +262,34 @@ pub fn commit(
     assembly: &ContactAssembly,
 ) {
     let eps_t = params.law.penalty_tangential;
+    let beyond = SearchParams {
+        edge_tolerance: f64::INFINITY,
+        ..params.search
+    };
+    let grid = assembly
+        .points
+        .iter()
+        .any(|r| r.master.is_none())
+        .then(|| MasterGrid::build(&pair.master, x, &beyond));
     states
         .par_iter_mut()
         .zip(assembly.points.par_iter())
-        .for_each(|(st, res)| {
+        .enumerate()
+        .for_each(|(p, (st, res))| {
             let Some((f, _)) = res.master else {
-                *st = PointState::default();
+                let (sf, sxi, _) = pair.slave.integration_point(p, pair.gauss_order);
+                let xs = pair.slave.facet_coords(sf, x);
+                let (n_s, _) = facet_normal(&xs, sxi[0], sxi[1]);
+                let x_s = facet_point(&xs, sxi[0], sxi[1]);
+                let off_edge = grid
+                    .as_ref()
+                    .and_then(|g| g.closest(&pair.master, x, x_s, n_s, &beyond))
+                    .map(|(facet, pr)| MasterPoint { facet, xi: pr.xi });
+                *st = PointState {
+                    anchor: off_edge,
+                    previous: off_edge,
+                    lambda_n: 0.0,
+                };
                 return;
             };
             let o = &res.output;

@@ -313,3 +313,61 @@ fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
     println!("cylinder: stick {n_stick} slip {n_slip}, assembled tangent error {e:.2e}");
     assert!(e < 1e-6, "{e}");
 }
+
+// A slave patch just off the edge of the master at the commit (no master
+// facet within the edge tolerance), then slid 0.4 mm onto it: its points
+// must enter with the tangential gap of that slide and slip, |t_T| = mu p
+// against the slide (1e-12, rounding), not stick without friction.
+#[test]
+fn points_sliding_onto_the_master_from_beyond_its_edge_enter_slipping() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut x = Vec::new();
+    let master = flat_grid(
+        &mut x,
+        [0.0, 0.0],
+        [3.0, 2.0],
+        [6, 4],
+        0.0,
+        true,
+        0.0,
+        &mut rng,
+    );
+    let n_master = x.len();
+    let slave = flat_grid(
+        &mut x,
+        [3.1, 0.7],
+        [0.5, 0.5],
+        [1, 1],
+        -0.01,
+        false,
+        0.0,
+        &mut rng,
+    );
+    let pair = ContactPair::new(slave, master, 1.0, 1, 0);
+    let prm = params(0.4);
+    let mut states = pair.initial_states();
+    let mut asm = ContactAssembly::default();
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    assert!(asm.points.iter().all(|p| p.master.is_none()));
+    commit(&pair, &x, &mut states, &prm, &asm);
+    assert!(states.iter().all(|s| s.anchor.is_some()));
+    x.iter_mut().skip(n_master).for_each(|p| p[0] -= 0.4);
+    evaluate(&pair, &x, &states, &prm, &mut asm);
+    let on: Vec<&PointResult> = asm
+        .points
+        .iter()
+        .filter(|p| p.output.pressure > 0.0)
+        .collect();
+    assert_eq!(on.len(), 2, "the two points now over the master");
+    for p in on {
+        let o = &p.output;
+        assert_eq!(o.state, ContactState::Slip);
+        let limit = 0.4 * o.pressure;
+        assert!(
+            (o.tangential_traction[0] - limit).abs() < 1e-12 * limit,
+            "{:?}",
+            o.tangential_traction
+        );
+        assert!(o.tangential_traction[1].abs() < 1e-12 * limit);
+    }
+}

@@ -13,6 +13,7 @@
 //! Reactions at prescribed dofs: f_int + f_contact + M a - lambda f_ext (N).
 
 mod contact_set;
+mod stage;
 
 pub use contact_set::{ContactSet, PairState};
 
@@ -31,7 +32,11 @@ pub struct Prescribed {
 }
 
 /// Prescribes `value` on component `component` of every node in `nodes`.
-pub fn prescribe(nodes: &[usize], component: usize, value: f64) -> impl Iterator<Item = Prescribed> + '_ {
+pub fn prescribe(
+    nodes: &[usize],
+    component: usize,
+    value: f64,
+) -> impl Iterator<Item = Prescribed> + '_ {
     nodes.iter().map(move |&n| Prescribed {
         dof: 3 * n + component,
         value,
@@ -60,6 +65,9 @@ pub struct Problem<M> {
     pub contact: Option<ContactSet>,
     pub inertia: Option<Inertia>,
     prescribed: Vec<Prescribed>,
+    /// Value of each prescribed dof at lambda = 0 of the current loading
+    /// stage (zero in the first stage; see [`Problem::begin_stage`]).
+    prescribed_base: Vec<f64>,
     /// External nodal forces at lambda = 1, full length (N).
     f_ext: Vec<f64>,
     /// State of the last evaluation: full displacements, internal forces
@@ -75,7 +83,13 @@ pub struct Problem<M> {
 
 impl<M: Hyperelastic> Problem<M> {
     /// `prescribed` dofs are eliminated; `loads` are (dof, force at lambda = 1).
-    pub fn new(mesh: Mesh, material: M, formulation: Formulation, prescribed: Vec<Prescribed>, loads: &[(usize, f64)]) -> Self {
+    pub fn new(
+        mesh: Mesh,
+        material: M,
+        formulation: Formulation,
+        prescribed: Vec<Prescribed>,
+        loads: &[(usize, f64)],
+    ) -> Self {
         let n_dofs = mesh.n_dofs();
         let dofs = DofMap::new(mesh.n_nodes(), prescribed.iter().map(|p| p.dof));
         let assembler = SolidAssembler::new(&mesh, dofs);
@@ -83,6 +97,7 @@ impl<M: Hyperelastic> Problem<M> {
         for &(d, f) in loads {
             f_ext[d] += f;
         }
+        let prescribed_base = vec![0.0; prescribed.len()];
         Problem {
             mesh,
             material,
@@ -91,6 +106,7 @@ impl<M: Hyperelastic> Problem<M> {
             contact: None,
             inertia: None,
             prescribed,
+            prescribed_base,
             f_ext,
             u_full: vec![0.0; n_dofs],
             f_int: vec![0.0; n_dofs],
@@ -143,8 +159,8 @@ impl<M: Hyperelastic> Problem<M> {
                 *v = u[e];
             }
         }
-        for p in &self.prescribed {
-            full[p.dof] = lambda * p.value;
+        for (p, base) in self.prescribed.iter().zip(&self.prescribed_base) {
+            full[p.dof] = base + lambda * p.value;
         }
     }
 
@@ -194,10 +210,12 @@ fn current_positions(mesh: &Mesh, u: &[f64]) -> Vec<[f64; 3]> {
 impl From<AssemblyError> for EvaluationError {
     fn from(e: AssemblyError) -> Self {
         match e {
-            AssemblyError::InvertedElement { element, source } => EvaluationError::InvertedElement {
-                element,
-                det: source.det,
-            },
+            AssemblyError::InvertedElement { element, source } => {
+                EvaluationError::InvertedElement {
+                    element,
+                    det: source.det,
+                }
+            }
         }
     }
 }
@@ -293,7 +311,11 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
             let dt = (lambda - inertia.lambda_n) * inertia.time_per_load_factor;
             let mut ke = 0.0;
             for d in 0..full.len() {
-                let v = if dt > 0.0 { (full[d] - inertia.u_n[d]) / dt } else { 0.0 };
+                let v = if dt > 0.0 {
+                    (full[d] - inertia.u_n[d]) / dt
+                } else {
+                    0.0
+                };
                 inertia.v_n[d] = v;
                 ke += 0.5 * inertia.mass[d] * v * v;
             }

@@ -1,0 +1,139 @@
+//! Coulomb sliding (SPEC 7): a 0.6 x 0.6 x 0.3 mm block pressed 0.01 mm
+//! into a 1.0 x 1.5 x 0.3 mm flat block (stage 1), then its top face slid
+//! 0.25 mm along y with the press held (stage 2), far beyond the stick limit
+//! (mu p / eps_T plus the shear of the blocks: about 5 microns). In steady
+//! sliding the tangential force is mu N and CS/CN = mu.
+//!
+//! The block slides off the base's mesh lines and over base facets that
+//! were beyond its edge at the previous commit: those points must enter
+//! slipping (see `contact::commit`), else CS/CN dips to 0.87-0.94 mu in
+//! every increment in which a row of base points comes under the block.
+
+use std::time::Instant;
+
+use super::common::{contact_newton, coulomb, solve_lu, two_blocks, two_half_passes};
+use spp_solver::element::solid::Formulation;
+use spp_solver::material::NeoHooke;
+use spp_solver::nonlinear::{Control, IncrementReport, IncrementSettings, NewtonSettings};
+use spp_solver::problem::{prescribe, ContactSet, Prescribed, Problem};
+
+/// Prescribed slide of stage 2 (mm).
+const SLIDE: f64 = 0.25;
+/// Steady sliding from here (mm): ten times the stick-limit displacement,
+/// once the slip directions have turned from the radial ones the press left.
+const STEADY: f64 = 0.05;
+
+/// Per full-slip increment: (slide, tangential reaction / (mu N), CS/CN / mu).
+fn slide(mu: f64) -> Vec<(f64, f64, f64)> {
+    let h = 0.12;
+    // Base x in [-0.5, 0.5], y in [-0.45, 1.05], z in [-0.3, 0], 0.125 mm
+    // elements; the block on top at x, y in [-0.3, 0.3], 0.12 mm elements:
+    // the surfaces' meshes do not match.
+    let mesh = two_blocks(
+        ([-0.5, -0.45, -0.3], [1.0, 1.5, 0.3], [8, 12, 3]),
+        ([-0.3, -0.3, 0.0], [0.6, 0.6, 0.3], [5, 5, 2]),
+    );
+    let m = NeoHooke::PDMS;
+    let e = m.youngs_modulus();
+    let (base, top) = (
+        mesh.node_sets["zmin0"].clone(),
+        mesh.node_sets["zmax1"].clone(),
+    );
+    let mut bc: Vec<Prescribed> = (0..3).flat_map(|c| prescribe(&base, c, 0.0)).collect();
+    bc.extend(prescribe(&top, 0, 0.0));
+    bc.extend(prescribe(&top, 1, 0.0));
+    bc.extend(prescribe(&top, 2, -0.01));
+    bc.sort_by_key(|p| p.dof);
+    // Penalties 50 E / h (normal and tangential): penetration p / eps_N is
+    // about 3e-5 mm, 0.3% of the press; it does not enter Coulomb's ratio.
+    let eps = 50.0 * e / h;
+    let contact = ContactSet::new(
+        coulomb(eps, eps, mu),
+        two_half_passes(&mesh, "zmax0", "zmin1"),
+    );
+    let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
+    let n = p.dofs().n_free();
+    let press = IncrementSettings {
+        initial_step: 0.5,
+        ..Default::default()
+    };
+    let u = solve_lu(
+        &mut p,
+        vec![0.0; n],
+        contact_newton(),
+        press,
+        &mut super::common::accept_all,
+    )
+    .u;
+    p.begin_stage(&prescribe(&top, 1, SLIDE).collect::<Vec<_>>());
+    let mut out = Vec::new();
+    let mut penetration: f64 = 0.0;
+    let mut obs = |p: &Problem<NeoHooke>, _: &[f64], r: &IncrementReport| {
+        let c = p.contact.as_ref().unwrap();
+        let res = c.resultants_on(1);
+        let reaction = p.resultant(&top);
+        penetration = penetration.max(c.max_penetration());
+        if res.active_points > 0 && res.stick_points == 0 {
+            let ratio = res.contact_shear_force() / res.contact_normal_force();
+            out.push((
+                SLIDE * r.load_factor,
+                reaction[1].abs() / (mu * reaction[2].abs()),
+                ratio / mu,
+            ));
+        }
+        Control::Continue
+    };
+    let inc = IncrementSettings {
+        initial_step: 0.02,
+        max_step: 0.25,
+        easy_iterations: 8,
+        ..Default::default()
+    };
+    // A floor of 1e-7 N (3e-6 of N): a base Gauss point that the punch edge
+    // passes over can leave the residual chattering near 5e-8 N, far below
+    // anything the 0.5% comparison can see.
+    let newton = NewtonSettings {
+        absolute_force_tolerance: 1e-7,
+        ..contact_newton()
+    };
+    solve_lu(&mut p, u, newton, inc, &mut obs);
+    eprintln!("coulomb mu = {mu}: largest penetration {penetration:.2e} mm (press 0.01 mm)");
+    out
+}
+
+#[test]
+fn block_slid_far_beyond_the_stick_limit_carries_mu_times_the_normal_force() {
+    for mu in [0.2, 0.6] {
+        let t = Instant::now();
+        let rows = slide(mu);
+        for (s, force, ratio) in &rows {
+            eprintln!("  slide {s:.3} mm: Q / (mu N) = {force:.5}, CS / CN / mu = {ratio:.6}");
+        }
+        eprintln!(
+            "coulomb mu = {mu}: {} full-slip increments, {:.1} s",
+            rows.len(),
+            t.elapsed().as_secs_f64()
+        );
+        let steady: Vec<_> = rows.into_iter().filter(|r| r.0 >= STEADY).collect();
+        assert!(
+            steady.len() >= 3,
+            "steady full slip in only {} increments",
+            steady.len()
+        );
+        for (s, force, ratio) in steady {
+            // Issue 3 acceptance: the reaction is mu N within 2% (tilted normals
+            // of the deformed surface and the block's tilt move a little of the
+            // normal force into y).
+            assert!(
+                (force - 1.0).abs() < 0.02,
+                "slide {s}: Q / (mu N) = {force}"
+            );
+            // Issue 3 acceptance: CS/CN = mu within 0.5% (every point slips; only
+            // the spread of slip directions lowers |sum t_T| below mu sum p).
+            assert!(
+                (ratio - 1.0).abs() < 0.005,
+                "slide {s}: CS / CN / mu = {ratio}"
+            );
+        }
+    }
+}
