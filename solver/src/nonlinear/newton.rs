@@ -89,16 +89,13 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
     let mut energy0 = None;
     loop {
         out.residual_history.push(r_norm);
-        let force_bound = (settings.force_tolerance * system.force_scale()
-            + settings.absolute_force_tolerance)
+        let force_bound = (settings.force_tolerance * system.force_scale() + settings.absolute_force_tolerance)
             .max(system.round_off_force());
         let energy_ok = match (energy0, out.energy_history.last()) {
             (Some(e0), Some(&e)) => e <= settings.energy_tolerance * e0,
             _ => false,
         };
-        if r_norm <= force_bound
-            && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0)
-        {
+        if r_norm <= force_bound && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0) {
             out.converged = true;
             return out;
         }
@@ -156,11 +153,7 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             };
             let phi = norm(&r_trial);
             let ok = s_alpha.is_finite() && phi.is_finite();
-            if ok
-                && (s_alpha.abs() <= 0.9 * s0.abs()
-                    || phi < r_norm
-                    || settings.line_search_steps == 0)
-            {
+            if ok && (s_alpha.abs() <= 0.9 * s0.abs() || phi < r_norm || settings.line_search_steps == 0) {
                 accepted = Some(phi);
                 break;
             }
