@@ -5,5 +5,6 @@ mod common;
 mod coulomb;
 mod locking;
 mod newton;
+mod patch;
 mod pillar;
 mod uniaxial;
