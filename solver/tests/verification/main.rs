@@ -2,6 +2,7 @@
 //! `SPEC.md` section 7. One test binary, one module per reference.
 
 mod common;
+mod contact_tangent;
 mod coulomb;
 mod locking;
 mod newton;
