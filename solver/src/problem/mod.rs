@@ -13,6 +13,7 @@
 //! Reactions at prescribed dofs: f_int + f_contact + M a - lambda f_ext (N).
 
 mod contact_set;
+mod stage;
 
 pub use contact_set::{ContactSet, PairState};
 
@@ -60,6 +61,9 @@ pub struct Problem<M> {
     pub contact: Option<ContactSet>,
     pub inertia: Option<Inertia>,
     prescribed: Vec<Prescribed>,
+    /// Value of each prescribed dof at lambda = 0 of the current loading
+    /// stage (zero in the first stage; see [`Problem::begin_stage`]).
+    prescribed_base: Vec<f64>,
     /// External nodal forces at lambda = 1, full length (N).
     f_ext: Vec<f64>,
     /// State of the last evaluation: full displacements, internal forces
@@ -83,6 +87,7 @@ impl<M: Hyperelastic> Problem<M> {
         for &(d, f) in loads {
             f_ext[d] += f;
         }
+        let prescribed_base = vec![0.0; prescribed.len()];
         Problem {
             mesh,
             material,
@@ -91,6 +96,7 @@ impl<M: Hyperelastic> Problem<M> {
             contact: None,
             inertia: None,
             prescribed,
+            prescribed_base,
             f_ext,
             u_full: vec![0.0; n_dofs],
             f_int: vec![0.0; n_dofs],
@@ -143,8 +149,8 @@ impl<M: Hyperelastic> Problem<M> {
                 *v = u[e];
             }
         }
-        for p in &self.prescribed {
-            full[p.dof] = lambda * p.value;
+        for (p, base) in self.prescribed.iter().zip(&self.prescribed_base) {
+            full[p.dof] = base + lambda * p.value;
         }
     }
 

@@ -2,7 +2,10 @@
 //! `SPEC.md` section 7. One test binary, one module per reference.
 
 mod common;
+mod contact_tangent;
+mod coulomb;
 mod locking;
 mod newton;
+mod patch;
 mod pillar;
 mod uniaxial;
