@@ -8,7 +8,11 @@ mod vtu;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "spp", version, about = "Single-pillar-pair contact simulations of soft PDMS pillars")]
+#[command(
+    name = "spp",
+    version,
+    about = "Single-pillar-pair contact simulations of soft PDMS pillars"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -2,6 +2,10 @@
 //! pair (SPP) of the soft-matter tribology paper. Pure computation: no async,
 //! no files, no database. See `ARCHITECTURE.md` at the repository root.
 
+// Index loops mirror the index notation of the formulas (r_ai, K_aibk, ...);
+// iterator chains over several arrays at once would hide it.
+#![allow(clippy::needless_range_loop)]
+
 pub mod assembly;
 pub mod contact;
 pub mod element;

@@ -53,7 +53,9 @@ fn peak_memory_mib() -> Option<f64> {
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
     faer::set_global_parallelism(if args.threads > 1 {
         faer::Par::rayon(args.threads)
     } else {
@@ -83,8 +85,12 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let mut r = vec![0.0; n];
     let mut k = problem.new_tangent();
     let nnz = k.pattern.nnz();
-    let (t_assembly, _) = time(args.repeat, || problem.evaluate(1.0, &u, &mut r, Some(&mut k)).unwrap());
-    let (t_residual, _) = time(args.repeat, || problem.evaluate(1.0, &u, &mut r, None).unwrap());
+    let (t_assembly, _) = time(args.repeat, || {
+        problem.evaluate(1.0, &u, &mut r, Some(&mut k)).unwrap()
+    });
+    let (t_residual, _) = time(args.repeat, || {
+        problem.evaluate(1.0, &u, &mut r, None).unwrap()
+    });
 
     let mut chol = SparseCholesky::new(args.threads);
     let (t_symbolic, _) = time(1, || chol.analyze(&k.pattern).unwrap());
@@ -97,17 +103,28 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     // Check the solve: relative residual of K x = r.
     let mut kx = vec![0.0; n];
     k.mul_vec(&x, &mut kx);
-    let rel = kx.iter().zip(&r).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+    let rel = kx
+        .iter()
+        .zip(&r)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt()
         / r.iter().map(|v| v * v).sum::<f64>().sqrt();
 
     // faer's own high-level sparse Cholesky on the same matrix.
     let p = &k.pattern;
-    let sym = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &p.col_ptr, None, &p.row_idx);
+    let sym =
+        faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &p.col_ptr, None, &p.row_idx);
     let mat = faer::sparse::SparseColMatRef::new(sym, &k.values);
-    let faer_symbolic = faer::sparse::linalg::solvers::SymbolicLlt::try_new(sym, faer::Side::Lower)?;
+    let faer_symbolic =
+        faer::sparse::linalg::solvers::SymbolicLlt::try_new(sym, faer::Side::Lower)?;
     let (t_faer, _) = time(args.repeat, || {
-        faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(faer_symbolic.clone(), mat, faer::Side::Lower)
-            .expect("SPD")
+        faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(
+            faer_symbolic.clone(),
+            mat,
+            faer::Side::Lower,
+        )
+        .expect("SPD")
     });
     let t_lu = if args.lu {
         let mut lu = SparseLu::new(args.threads);
@@ -124,12 +141,25 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         args.geometry.mesh_size, args.threads
     );
     println!("mesh generation      {:9.1} ms", ms(t_mesh));
-    println!("pattern + scatter map {:8.1} ms (once per mesh)", ms(t_setup));
-    println!("assembly (f + K)     {:9.1} ms  ({:.1}% of the iteration)", ms(t_assembly), 100.0 * t_assembly.as_secs_f64() / iteration.as_secs_f64());
+    println!(
+        "pattern + scatter map {:8.1} ms (once per mesh)",
+        ms(t_setup)
+    );
+    println!(
+        "assembly (f + K)     {:9.1} ms  ({:.1}% of the iteration)",
+        ms(t_assembly),
+        100.0 * t_assembly.as_secs_f64() / iteration.as_secs_f64()
+    );
     println!("assembly (f only)    {:9.1} ms", ms(t_residual));
-    println!("symbolic Cholesky    {:9.1} ms (once per pattern)", ms(t_symbolic));
+    println!(
+        "symbolic Cholesky    {:9.1} ms (once per pattern)",
+        ms(t_symbolic)
+    );
     println!("numeric LL^T         {:9.1} ms", ms(t_factor));
-    println!("solve                {:9.1} ms  (relative residual {rel:.1e})", ms(t_solve));
+    println!(
+        "solve                {:9.1} ms  (relative residual {rel:.1e})",
+        ms(t_solve)
+    );
     println!("faer Llt (high-level){:9.1} ms", ms(t_faer));
     if let Some(t) = t_lu {
         println!("numeric LU           {:9.1} ms", ms(t));

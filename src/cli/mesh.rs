@@ -34,7 +34,8 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         println!("face set {name}: {} faces", faces.len());
     }
     if let Some(path) = args.out {
-        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        let file =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
         crate::vtu::write_vtu(BufWriter::new(file), &mesh, &[])
             .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());

@@ -79,7 +79,9 @@ fn parse_linear_solver(s: &str) -> Result<LinearSolverChoice, String> {
         "lu" => Ok(LinearSolverChoice::Lu),
         "lagged-lu" => Ok(LinearSolverChoice::LaggedLu),
         "lagged-cholesky" => Ok(LinearSolverChoice::LaggedCholesky),
-        _ => Err(format!("unknown linear solver {s:?}: use lagged-lu, lagged-cholesky or lu")),
+        _ => Err(format!(
+            "unknown linear solver {s:?}: use lagged-lu, lagged-cholesky or lu"
+        )),
     }
 }
 
@@ -106,8 +108,14 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         Control::Continue
     })?;
     let s = &run.summary;
-    println!("peak shear force   {:.6e} N at u = {:.4} mm", s.peak_shear_force, s.u_at_peak_shear);
-    println!("peak normal force  {:.6e} N at u = {:.4} mm", s.peak_normal_force, s.u_at_peak_normal);
+    println!(
+        "peak shear force   {:.6e} N at u = {:.4} mm",
+        s.peak_shear_force, s.u_at_peak_shear
+    );
+    println!(
+        "peak normal force  {:.6e} N at u = {:.4} mm",
+        s.peak_normal_force, s.u_at_peak_normal
+    );
     println!(
         "increments {}  Newton iterations {}  separated {}  final u {:.4} mm",
         s.increments, s.newton_iterations, s.separated, s.final_u
@@ -118,8 +126,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     println!(
         "factorizations {}  GMRES iterations {}",
-        s.factorizations,
-        s.gmres_iterations
+        s.factorizations, s.gmres_iterations
     );
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());
     if args.out.is_some() {

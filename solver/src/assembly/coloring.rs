@@ -11,7 +11,10 @@ pub fn color_elements(n_nodes: usize, elements: &[[usize; 8]]) -> Vec<Vec<usize>
     for (e, conn) in elements.iter().enumerate() {
         let mask = conn.iter().fold(0u128, |m, &n| m | used[n]);
         let c = (!mask).trailing_zeros() as usize;
-        assert!(c < 128, "more than 128 colours: mesh connectivity is unusual");
+        assert!(
+            c < 128,
+            "more than 128 colours: mesh connectivity is unusual"
+        );
         if c == colors.len() {
             colors.push(Vec::new());
         }
@@ -36,8 +39,14 @@ mod tests {
         for j in 0..ny {
             for i in 0..nx {
                 els.push([
-                    id(i, j, 0), id(i + 1, j, 0), id(i + 1, j + 1, 0), id(i, j + 1, 0),
-                    id(i, j, 1), id(i + 1, j, 1), id(i + 1, j + 1, 1), id(i, j + 1, 1),
+                    id(i, j, 0),
+                    id(i + 1, j, 0),
+                    id(i + 1, j + 1, 0),
+                    id(i, j + 1, 0),
+                    id(i, j, 1),
+                    id(i + 1, j, 1),
+                    id(i + 1, j + 1, 1),
+                    id(i, j + 1, 1),
                 ]);
             }
         }

@@ -63,7 +63,11 @@ impl DofMap {
 
     /// Prescribed dofs, ascending.
     pub fn prescribed(&self) -> impl Iterator<Item = usize> + '_ {
-        self.equation.iter().enumerate().filter(|(_, &e)| e == PRESCRIBED).map(|(d, _)| d)
+        self.equation
+            .iter()
+            .enumerate()
+            .filter(|(_, &e)| e == PRESCRIBED)
+            .map(|(d, _)| d)
     }
 }
 

@@ -76,7 +76,9 @@ pub fn pattern_of_node_groups<'a>(
     let mut columns = vec![Vec::new(); dofs.n_free()];
     for (n, nb) in neighbours.iter().enumerate() {
         for i in 0..3 {
-            let Some(col) = dofs.equation(3 * n + i) else { continue };
+            let Some(col) = dofs.equation(3 * n + i) else {
+                continue;
+            };
             let rows = &mut columns[col];
             rows.reserve(3 * nb.len());
             for &m in nb {
@@ -113,11 +115,14 @@ impl SolidAssembler {
                 let mut pos = [NONE; 576];
                 for a in 0..8 {
                     for i in 0..3 {
-                        let Some(r) = dofs.equation(3 * conn[a] + i) else { continue };
+                        let Some(r) = dofs.equation(3 * conn[a] + i) else {
+                            continue;
+                        };
                         for b in 0..8 {
                             for k in 0..3 {
                                 if let Some(c) = dofs.equation(3 * conn[b] + k) {
-                                    let p = pattern.position(r, c).expect("pattern covers the element");
+                                    let p =
+                                        pattern.position(r, c).expect("pattern covers the element");
                                     pos[(3 * a + i) * 24 + 3 * b + k] = p as u32;
                                 }
                             }
@@ -163,7 +168,10 @@ impl SolidAssembler {
         let want_k = tangent.is_some();
         let k_ptr = match tangent {
             Some(k) => {
-                assert!(Arc::ptr_eq(&k.pattern, &self.pattern), "tangent must use the assembler's pattern");
+                assert!(
+                    Arc::ptr_eq(&k.pattern, &self.pattern),
+                    "tangent must use the assembler's pattern"
+                );
                 k.values.fill(0.0);
                 SharedMut(k.values.as_mut_ptr())
             }
@@ -180,8 +188,18 @@ impl SolidAssembler {
                     let ue = conn.map(|n| [u[3 * n], u[3 * n + 1], u[3 * n + 2]]);
                     let mut r = [0.0; 24];
                     let mut k = [0.0; 576];
-                    let energy = hex8_internal_force(material, formulation, &x_ref, &ue, &mut r, want_k.then_some(&mut k))
-                        .map_err(|source| AssemblyError::InvertedElement { element: el, source })?;
+                    let energy = hex8_internal_force(
+                        material,
+                        formulation,
+                        &x_ref,
+                        &ue,
+                        &mut r,
+                        want_k.then_some(&mut k),
+                    )
+                    .map_err(|source| AssemblyError::InvertedElement {
+                        element: el,
+                        source,
+                    })?;
                     let (f_ptr, k_ptr) = (f_ptr, k_ptr);
                     // SAFETY: elements of one colour share no node, so their
                     // dofs, and hence their f_int entries and matrix entries
@@ -202,7 +220,10 @@ impl SolidAssembler {
                         }
                     }
                     let k_scale = material.bulk_modulus() * self.area_scale[el];
-                    Ok((energy, r.iter().map(|v| v * v).sum::<f64>() + k_scale * k_scale))
+                    Ok((
+                        energy,
+                        r.iter().map(|v| v * v).sum::<f64>() + k_scale * k_scale,
+                    ))
                 })
                 .try_reduce(|| (0.0, 0.0), |a, b| Ok((a.0 + b.0, a.1 + b.1)))?;
             energy += e.0;

@@ -179,7 +179,7 @@ pub fn hex8_internal_force<M: Hyperelastic>(
                 add_scaled_into(&mut d, geo.weights[q] * js[q], &gs[q]);
             }
             add_scaled(residual, p, &d);
-            if let Some(k) = tangent.as_deref_mut() {
+            if let Some(k) = tangent {
                 add_dyad(k, dp / v_ref, &d);
                 for q in 0..8 {
                     add_pressure_stiffness(k, p * geo.weights[q] * js[q], &gs[q]);

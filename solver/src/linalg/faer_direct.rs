@@ -16,7 +16,9 @@ use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky,
+};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -79,12 +81,21 @@ impl LinearSolver for SparseCholesky {
     }
 
     fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
-        if self.pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, pattern)) {
+        if self
+            .pattern
+            .as_ref()
+            .is_some_and(|p| Arc::ptr_eq(p, pattern))
+        {
             return Ok(());
         }
         let n = pattern.n;
-        let sym = factorize_symbolic_cholesky(symbolic(pattern), Side::Lower, Default::default(), Default::default())
-            .map_err(|_| LinearSolverError::OutOfMemory { n })?;
+        let sym = factorize_symbolic_cholesky(
+            symbolic(pattern),
+            Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|_| LinearSolverError::OutOfMemory { n })?;
         let par = par(self.threads);
         let req = sym
             .factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
@@ -100,7 +111,10 @@ impl LinearSolver for SparseCholesky {
 
     fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
         self.analyze(&matrix.pattern)?;
-        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let sym = self
+            .symbolic
+            .as_ref()
+            .ok_or(LinearSolverError::NotAnalyzed)?;
         let p = &matrix.pattern;
         let a = SparseColMatRef::new(symbolic(p), &matrix.values);
         self.factorized = Symmetric::None;
@@ -127,26 +141,33 @@ impl LinearSolver for SparseCholesky {
             MemStack::new(&mut self.scratch),
             Default::default(),
         )
-        .map_err(|_| LinearSolverError::Singular { n: p.n, solver: "ldlt" })?;
+        .map_err(|_| LinearSolverError::Singular {
+            n: p.n,
+            solver: "ldlt",
+        })?;
         // LDL^T without pivoting can "succeed" with a zero or non-finite pivot.
         if !self.l_values.iter().all(|v| v.is_finite()) {
-            return Err(LinearSolverError::Singular { n: p.n, solver: "ldlt" });
+            return Err(LinearSolverError::Singular {
+                n: p.n,
+                solver: "ldlt",
+            });
         }
         self.factorized = Symmetric::Ldlt;
         Ok(())
     }
 
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
-        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let sym = self
+            .symbolic
+            .as_ref()
+            .ok_or(LinearSolverError::NotAnalyzed)?;
         let (par, stack) = (par(self.threads), MemStack::new(&mut self.scratch));
         match self.factorized {
             Symmetric::None => return Err(LinearSolverError::NotAnalyzed),
-            Symmetric::Llt => {
-                LltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack)
-            }
-            Symmetric::Ldlt => {
-                LdltRef::<'_, usize, f64>::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack)
-            }
+            Symmetric::Llt => LltRef::<'_, usize, f64>::new(sym, &self.l_values)
+                .solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack),
+            Symmetric::Ldlt => LdltRef::<'_, usize, f64>::new(sym, &self.l_values)
+                .solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par, stack),
         }
         Ok(())
     }
@@ -181,7 +202,11 @@ impl LinearSolver for SparseLu {
     }
 
     fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
-        if self.pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, pattern)) {
+        if self
+            .pattern
+            .as_ref()
+            .is_some_and(|p| Arc::ptr_eq(p, pattern))
+        {
             return Ok(());
         }
         let n = pattern.n;
@@ -200,7 +225,10 @@ impl LinearSolver for SparseLu {
 
     fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
         self.analyze(&matrix.pattern)?;
-        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let sym = self
+            .symbolic
+            .as_ref()
+            .ok_or(LinearSolverError::NotAnalyzed)?;
         let p = &matrix.pattern;
         let a = SparseColMatRef::new(symbolic(p), &matrix.values);
         self.factorized = false;
@@ -211,18 +239,30 @@ impl LinearSolver for SparseLu {
             MemStack::new(&mut self.scratch),
             Default::default(),
         )
-        .map_err(|_| LinearSolverError::Singular { n: p.n, solver: "lu" })?;
+        .map_err(|_| LinearSolverError::Singular {
+            n: p.n,
+            solver: "lu",
+        })?;
         self.factorized = true;
         Ok(())
     }
 
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
-        let sym = self.symbolic.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
+        let sym = self
+            .symbolic
+            .as_ref()
+            .ok_or(LinearSolverError::NotAnalyzed)?;
         if !self.factorized {
             return Err(LinearSolverError::NotAnalyzed);
         }
-        let lu = faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
-        lu.solve_in_place_with_conj(Conj::No, rhs_mat(rhs), par(self.threads), MemStack::new(&mut self.scratch));
+        let lu =
+            faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            rhs_mat(rhs),
+            par(self.threads),
+            MemStack::new(&mut self.scratch),
+        );
         Ok(())
     }
 }
@@ -241,7 +281,13 @@ mod tests {
         for c in 0..n {
             for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
                 let r = pattern.row_idx[k];
-                m.values[k] = if r == c { 2.5 } else if r < c { -1.0 + skew } else { -1.0 - skew };
+                m.values[k] = if r == c {
+                    2.5
+                } else if r < c {
+                    -1.0 + skew
+                } else {
+                    -1.0 - skew
+                };
             }
         }
         m
@@ -255,7 +301,11 @@ mod tests {
         solver.factorize(m).unwrap();
         solver.solve_in_place(&mut b).unwrap();
         // A well-conditioned (diagonally dominant) system: 1e-12 absolute.
-        let err = x.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-12, "{} error {err:e}", solver.name());
     }
 
@@ -284,6 +334,9 @@ mod tests {
         check(&mut s, &m);
         assert_eq!(s.indefinite_count, 1);
         check(&mut s, &tridiagonal(50, 0.0));
-        assert_eq!(s.indefinite_count, 1, "an SPD matrix takes the Cholesky path");
+        assert_eq!(
+            s.indefinite_count, 1,
+            "an SPD matrix takes the Cholesky path"
+        );
     }
 }

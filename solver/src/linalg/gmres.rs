@@ -32,7 +32,11 @@ pub fn gmres(
     let b_norm = dot(b, b).sqrt();
     x.fill(0.0);
     if b_norm == 0.0 {
-        return GmresOutcome { iterations: 0, relative_residual: 0.0, converged: true };
+        return GmresOutcome {
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        };
     }
     let m = restart.max(1);
     let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
@@ -53,7 +57,11 @@ pub fn gmres(
         let beta = dot(&r, &r).sqrt();
         let rel = beta / b_norm;
         if rel <= tolerance || total >= max_iterations {
-            return GmresOutcome { iterations: total, relative_residual: rel, converged: rel <= tolerance };
+            return GmresOutcome {
+                iterations: total,
+                relative_residual: rel,
+                converged: rel <= tolerance,
+            };
         }
         for i in 0..n {
             v[0][i] = r[i] / beta;
@@ -84,7 +92,11 @@ pub fn gmres(
                 h[j][k] = t;
             }
             let d = (h[k][k] * h[k][k] + h[k + 1][k] * h[k + 1][k]).sqrt();
-            (cs[k], sn[k]) = if d > 0.0 { (h[k][k] / d, h[k + 1][k] / d) } else { (1.0, 0.0) };
+            (cs[k], sn[k]) = if d > 0.0 {
+                (h[k][k] / d, h[k + 1][k] / d)
+            } else {
+                (1.0, 0.0)
+            };
             h[k][k] = d;
             h[k + 1][k] = 0.0;
             g[k + 1] = -sn[k] * g[k];
@@ -139,11 +151,17 @@ mod tests {
         let mut x = vec![0.0; n];
         let o = gmres(&b, &mut x, 20, 500, 1e-12, apply, |_| {});
         assert!(o.converged, "{o:?}");
-        let err = x.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&x_true)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         // Relative residual 1e-12 on a condition number ~ 10: error < 1e-10.
         assert!(err < 1e-10, "{err:e}");
         // Diagonal (Jacobi) preconditioning converges in fewer iterations.
-        let o2 = gmres(&b, &mut x, 20, 500, 1e-12, apply, |z| z.iter_mut().for_each(|v| *v /= 3.0));
+        let o2 = gmres(&b, &mut x, 20, 500, 1e-12, apply, |z| {
+            z.iter_mut().for_each(|v| *v /= 3.0)
+        });
         assert!(o2.converged && o2.iterations <= o.iterations);
     }
 }

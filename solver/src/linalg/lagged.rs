@@ -79,11 +79,17 @@ impl<F: LinearSolver> LaggedKrylov<F> {
         let m = self.matrix.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
         if self.settings.symmetric_part {
             let p = &m.pattern;
-            if !self.transpose.as_ref().is_some_and(|(tp, _)| Arc::ptr_eq(tp, p)) {
+            if !self
+                .transpose
+                .as_ref()
+                .is_some_and(|(tp, _)| Arc::ptr_eq(tp, p))
+            {
                 let mut t = vec![usize::MAX; p.nnz()];
                 for c in 0..p.n {
                     for k in p.col_ptr[c]..p.col_ptr[c + 1] {
-                        t[k] = p.position(c, p.row_idx[k]).expect("structurally symmetric pattern");
+                        t[k] = p
+                            .position(c, p.row_idx[k])
+                            .expect("structurally symmetric pattern");
                     }
                 }
                 self.transpose = Some((p.clone(), t));
@@ -91,7 +97,12 @@ impl<F: LinearSolver> LaggedKrylov<F> {
             let t = &self.transpose.as_ref().unwrap().1;
             let sym = CscMatrix {
                 pattern: p.clone(),
-                values: m.values.iter().enumerate().map(|(k, v)| 0.5 * (v + m.values[t[k]])).collect(),
+                values: m
+                    .values
+                    .iter()
+                    .enumerate()
+                    .map(|(k, v)| 0.5 * (v + m.values[t[k]]))
+                    .collect(),
             };
             self.inner.factorize(&sym)?;
         } else {
@@ -115,10 +126,15 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
 
     fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
         match &mut self.matrix {
-            Some(m) if Arc::ptr_eq(&m.pattern, &matrix.pattern) => m.values.copy_from_slice(&matrix.values),
+            Some(m) if Arc::ptr_eq(&m.pattern, &matrix.pattern) => {
+                m.values.copy_from_slice(&matrix.values)
+            }
             _ => self.matrix = Some(matrix.clone()),
         }
-        let same_pattern = self.factored_pattern.as_ref().is_some_and(|p| Arc::ptr_eq(p, &matrix.pattern));
+        let same_pattern = self
+            .factored_pattern
+            .as_ref()
+            .is_some_and(|p| Arc::ptr_eq(p, &matrix.pattern));
         if self.refactor || !same_pattern {
             self.factor_now()?;
         }
@@ -160,7 +176,10 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
                 self.factor_now()?;
             }
         }
-        Err(LinearSolverError::Singular { n: b.len(), solver: "lagged-gmres" })
+        Err(LinearSolverError::Singular {
+            n: b.len(),
+            solver: "lagged-gmres",
+        })
     }
 }
 
@@ -170,13 +189,21 @@ mod tests {
     use super::*;
 
     fn matrix(n: usize, skew: f64, diag: f64) -> CscMatrix {
-        let cols = (0..n).map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect()).collect();
+        let cols = (0..n)
+            .map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect())
+            .collect();
         let pattern = Arc::new(CscPattern::from_columns(cols));
         let mut m = CscMatrix::zeros(pattern.clone());
         for c in 0..n {
             for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
                 let r = pattern.row_idx[k];
-                m.values[k] = if r == c { diag } else if r < c { -1.0 + skew } else { -1.0 - skew };
+                m.values[k] = if r == c {
+                    diag
+                } else if r < c {
+                    -1.0 + skew
+                } else {
+                    -1.0 - skew
+                };
             }
         }
         m
@@ -190,22 +217,37 @@ mod tests {
         for (i, skew) in [0.0, 0.1, 0.2, 0.25].iter().enumerate() {
             // Same pattern (same Arc), new values, as in Newton iterations.
             let mut m = base.clone();
-            m.values.copy_from_slice(&matrix(n, *skew, 2.5 + 0.05 * i as f64).values);
+            m.values
+                .copy_from_slice(&matrix(n, *skew, 2.5 + 0.05 * i as f64).values);
             let x: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).sin()).collect();
             let mut b = vec![0.0; n];
             m.mul_vec(&x, &mut b);
             s.factorize(&m).unwrap();
             s.solve_in_place(&mut b).unwrap();
-            let err = x.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let err = x
+                .iter()
+                .zip(&b)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             // GMRES to 1e-10 relative on a well-conditioned matrix.
             assert!(err < 1e-8, "skew {skew}: {err:e}");
         }
         assert_eq!(s.stats.factorizations, 1, "{:?}", s.stats);
-        let mut lu = LaggedKrylov::new(SparseLu::new(1), LaggedSettings { symmetric_part: false, ..Default::default() });
+        let mut lu = LaggedKrylov::new(
+            SparseLu::new(1),
+            LaggedSettings {
+                symmetric_part: false,
+                ..Default::default()
+            },
+        );
         let m = matrix(n, 0.3, 2.5);
         let mut b = vec![1.0; n];
         lu.factorize(&m).unwrap();
         lu.solve_in_place(&mut b).unwrap();
-        assert!(lu.stats.gmres_iterations <= 2, "a fresh LU solves in one step: {:?}", lu.stats);
+        assert!(
+            lu.stats.gmres_iterations <= 2,
+            "a fresh LU solves in one step: {:?}",
+            lu.stats
+        );
     }
 }

@@ -22,7 +22,11 @@ impl CscPattern {
             row_idx.extend_from_slice(&rows);
             col_ptr.push(row_idx.len());
         }
-        CscPattern { n, col_ptr, row_idx }
+        CscPattern {
+            n,
+            col_ptr,
+            row_idx,
+        }
     }
 
     pub fn nnz(&self) -> usize {
@@ -74,7 +78,14 @@ impl CscPattern {
             }
             col_ptr.push(row_idx.len());
         }
-        (CscPattern { n: self.n, col_ptr, row_idx }, map)
+        (
+            CscPattern {
+                n: self.n,
+                col_ptr,
+                row_idx,
+            },
+            map,
+        )
     }
 }
 

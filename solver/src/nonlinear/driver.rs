@@ -127,7 +127,11 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
         let control = observer.increment(system, &u, &report);
         reports.push(report);
         match control {
-            Control::Cancel => return Err(SolveError::Cancelled { load_factor: lambda }),
+            Control::Cancel => {
+                return Err(SolveError::Cancelled {
+                    load_factor: lambda,
+                })
+            }
             Control::Finish => break,
             Control::Continue => {}
         }

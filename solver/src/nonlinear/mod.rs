@@ -119,7 +119,11 @@ impl<S: ?Sized, F: FnMut(&S, &[f64], &IncrementReport) -> Control> Observer<S> f
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SolveError {
     #[error("no convergence at load factor {load_factor:.6} with the smallest step {step:.3e}: {reason}")]
-    NoConvergence { load_factor: f64, step: f64, reason: String },
+    NoConvergence {
+        load_factor: f64,
+        step: f64,
+        reason: String,
+    },
     #[error("cancelled by the observer at load factor {load_factor:.6}")]
     Cancelled { load_factor: f64 },
     #[error("linear solver: {0}")]

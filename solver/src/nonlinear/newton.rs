@@ -1,9 +1,9 @@
 //! Newton-Raphson at a fixed load factor, with a line search on the
 //! directional derivative du . r (the energy slope, for hyperelasticity).
 //!
-//! Converged when ||r|| <= force_tolerance * max(force scale, ||r_0||_floor)
-//! + absolute_force_tolerance and |du . r| <= energy_tolerance * |du_0 . r_0|
-//! (the energy test is waived once ||r|| is below 1e-3 of the force bound).
+//! Converged when `||r|| <= force_tolerance * force_scale + absolute_force_tolerance`
+//! and `|du . r| <= energy_tolerance * |du_0 . r_0|` (the energy test is
+//! waived once ||r|| is below 1e-3 of the force bound).
 //! The force bound never falls below the system's round-off estimate, so a
 //! tolerance tighter than the arithmetic allows cannot stall the solve.
 
@@ -89,13 +89,16 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
     let mut energy0 = None;
     loop {
         out.residual_history.push(r_norm);
-        let force_bound = (settings.force_tolerance * system.force_scale() + settings.absolute_force_tolerance)
+        let force_bound = (settings.force_tolerance * system.force_scale()
+            + settings.absolute_force_tolerance)
             .max(system.round_off_force());
         let energy_ok = match (energy0, out.energy_history.last()) {
             (Some(e0), Some(&e)) => e <= settings.energy_tolerance * e0,
             _ => false,
         };
-        if r_norm <= force_bound && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0) {
+        if r_norm <= force_bound
+            && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0)
+        {
             out.converged = true;
             return out;
         }
@@ -153,7 +156,11 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             };
             let phi = norm(&r_trial);
             let ok = s_alpha.is_finite() && phi.is_finite();
-            if ok && (s_alpha.abs() <= 0.9 * s0.abs() || phi < r_norm || settings.line_search_steps == 0) {
+            if ok
+                && (s_alpha.abs() <= 0.9 * s0.abs()
+                    || phi < r_norm
+                    || settings.line_search_steps == 0)
+            {
                 accepted = Some(phi);
                 break;
             }

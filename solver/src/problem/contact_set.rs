@@ -71,10 +71,12 @@ impl ContactSet {
         nodes.iter().all(|&a| {
             nodes.iter().all(|&b| {
                 (0..3).all(|i| {
-                    (0..3).all(|k| match (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
-                        (Some(r), Some(c)) => pattern.position(r, c).is_some(),
-                        _ => true,
-                    })
+                    (0..3).all(
+                        |k| match (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
+                            (Some(r), Some(c)) => pattern.position(r, c).is_some(),
+                            _ => true,
+                        },
+                    )
                 })
             })
         })
@@ -106,7 +108,9 @@ impl ContactSet {
                     for &b in g {
                         for i in 0..3 {
                             for k in 0..3 {
-                                if let (Some(r), Some(c)) = (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
+                                if let (Some(r), Some(c)) =
+                                    (dofs.equation(3 * a + i), dofs.equation(3 * b + k))
+                                {
                                     extra.push((r, c));
                                 }
                             }
@@ -137,12 +141,17 @@ impl ContactSet {
                     for c in &ps.assembly.contributions {
                         for (a, &na) in c.nodes.iter().enumerate() {
                             for i in 0..3 {
-                                let Some(r) = dofs.equation(3 * na + i) else { continue };
+                                let Some(r) = dofs.equation(3 * na + i) else {
+                                    continue;
+                                };
                                 for (b, &nb) in c.nodes.iter().enumerate() {
                                     for k in 0..3 {
-                                        let Some(col) = dofs.equation(3 * nb + k) else { continue };
+                                        let Some(col) = dofs.equation(3 * nb + k) else {
+                                            continue;
+                                        };
                                         let pos = p.position(r, col).expect("union covers contact");
-                                        tangent.values[pos] += c.tangent[(3 * a + i) * 24 + 3 * b + k];
+                                        tangent.values[pos] +=
+                                            c.tangent[(3 * a + i) * 24 + 3 * b + k];
                                     }
                                 }
                             }
@@ -187,6 +196,8 @@ impl ContactSet {
 
     /// Whether the tangent is unsymmetric (friction in any active point).
     pub fn has_active_points(&self) -> bool {
-        self.pairs.iter().any(|ps| !ps.assembly.contributions.is_empty())
+        self.pairs
+            .iter()
+            .any(|ps| !ps.assembly.contributions.is_empty())
     }
 }

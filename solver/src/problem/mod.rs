@@ -32,7 +32,11 @@ pub struct Prescribed {
 }
 
 /// Prescribes `value` on component `component` of every node in `nodes`.
-pub fn prescribe(nodes: &[usize], component: usize, value: f64) -> impl Iterator<Item = Prescribed> + '_ {
+pub fn prescribe(
+    nodes: &[usize],
+    component: usize,
+    value: f64,
+) -> impl Iterator<Item = Prescribed> + '_ {
     nodes.iter().map(move |&n| Prescribed {
         dof: 3 * n + component,
         value,
@@ -79,7 +83,13 @@ pub struct Problem<M> {
 
 impl<M: Hyperelastic> Problem<M> {
     /// `prescribed` dofs are eliminated; `loads` are (dof, force at lambda = 1).
-    pub fn new(mesh: Mesh, material: M, formulation: Formulation, prescribed: Vec<Prescribed>, loads: &[(usize, f64)]) -> Self {
+    pub fn new(
+        mesh: Mesh,
+        material: M,
+        formulation: Formulation,
+        prescribed: Vec<Prescribed>,
+        loads: &[(usize, f64)],
+    ) -> Self {
         let n_dofs = mesh.n_dofs();
         let dofs = DofMap::new(mesh.n_nodes(), prescribed.iter().map(|p| p.dof));
         let assembler = SolidAssembler::new(&mesh, dofs);
@@ -200,10 +210,12 @@ fn current_positions(mesh: &Mesh, u: &[f64]) -> Vec<[f64; 3]> {
 impl From<AssemblyError> for EvaluationError {
     fn from(e: AssemblyError) -> Self {
         match e {
-            AssemblyError::InvertedElement { element, source } => EvaluationError::InvertedElement {
-                element,
-                det: source.det,
-            },
+            AssemblyError::InvertedElement { element, source } => {
+                EvaluationError::InvertedElement {
+                    element,
+                    det: source.det,
+                }
+            }
         }
     }
 }
@@ -299,7 +311,11 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
             let dt = (lambda - inertia.lambda_n) * inertia.time_per_load_factor;
             let mut ke = 0.0;
             for d in 0..full.len() {
-                let v = if dt > 0.0 { (full[d] - inertia.u_n[d]) / dt } else { 0.0 };
+                let v = if dt > 0.0 {
+                    (full[d] - inertia.u_n[d]) / dt
+                } else {
+                    0.0
+                };
                 inertia.v_n[d] = v;
                 ke += 0.5 * inertia.mass[d] * v * v;
             }

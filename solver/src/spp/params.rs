@@ -80,8 +80,9 @@ impl Default for SppParams {
 impl SppParams {
     /// The driver's travel (mm).
     pub fn u_max(&self) -> f64 {
-        self.u_max
-            .unwrap_or(2.0 * self.geometry.initial_offset().abs() + 2.0 * self.geometry.pillar_height)
+        self.u_max.unwrap_or(
+            2.0 * self.geometry.initial_offset().abs() + 2.0 * self.geometry.pillar_height,
+        )
     }
 
     /// Small-strain Young's modulus (MPa).

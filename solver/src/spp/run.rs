@@ -12,7 +12,9 @@ use crate::contact::resultants;
 use crate::linalg::{LaggedKrylov, LaggedSettings, LinearSolver, SparseCholesky, SparseLu};
 use crate::material::NeoHooke;
 use crate::mesh::MeshError;
-use crate::nonlinear::{solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, SolveError};
+use crate::nonlinear::{
+    solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, SolveError,
+};
 use crate::problem::Problem;
 
 /// Why a run failed.
@@ -58,7 +60,12 @@ pub struct SppRun {
 }
 
 /// The record of the increment that just converged.
-fn record(problem: &Problem<NeoHooke>, params: &SppParams, report: &IncrementReport, first_contact: Option<f64>) -> IncrementRecord {
+fn record(
+    problem: &Problem<NeoHooke>,
+    params: &SppParams,
+    report: &IncrementReport,
+    first_contact: Option<f64>,
+) -> IncrementRecord {
     let u = report.load_factor * params.u_max();
     let driven = &problem.mesh.node_sets["top_driven"];
     let reaction = problem.resultant(driven);
@@ -67,7 +74,10 @@ fn record(problem: &Problem<NeoHooke>, params: &SppParams, report: &IncrementRep
     let res = contact.pairs[..2]
         .iter()
         .map(|ps| resultants(&ps.pair, &ps.assembly, 0))
-        .fold(Default::default(), |a: crate::contact::ContactResultants, b| a + b);
+        .fold(
+            Default::default(),
+            |a: crate::contact::ContactResultants, b| a + b,
+        );
     let lower = &contact.pairs[0];
     let mut patch = Vec::new();
     for (p, pt) in lower.assembly.points.iter().enumerate() {
@@ -77,7 +87,10 @@ fn record(problem: &Problem<NeoHooke>, params: &SppParams, report: &IncrementRep
             ContactState::Stick => PointState::Stick,
             ContactState::Slip => PointState::Slip,
         };
-        let (f, _, _) = lower.pair.slave.integration_point(p, lower.pair.gauss_order);
+        let (f, _, _) = lower
+            .pair
+            .slave
+            .integration_point(p, lower.pair.gauss_order);
         let nodes = lower.pair.slave.faces[f];
         let x = problem.current_positions();
         let nearest = *nodes
@@ -118,7 +131,8 @@ fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// problem (for the displacement field) and may cancel.
 pub fn run_spp(
     params: &SppParams,
-    mut on_increment: impl FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control + Send,
+    mut on_increment: impl FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control
+        + Send,
 ) -> Result<SppRun, SppError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(params.threads.max(1))
@@ -129,7 +143,8 @@ pub fn run_spp(
 
 fn run_in_pool(
     params: &SppParams,
-    on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control + Send),
+    on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control
+              + Send),
 ) -> Result<SppRun, SppError> {
     let mut problem = spp_problem(params)?;
     let u_max = params.u_max();
@@ -137,7 +152,10 @@ fn run_in_pool(
     // One factorization reused over many iterations: GMRES on the current
     // (unsymmetric) tangent, preconditioned by a Cholesky factorization of
     // its symmetric part; or a fresh LU every iteration.
-    let mut lagged_chol = LaggedKrylov::new(SparseCholesky::new(params.threads), LaggedSettings::default());
+    let mut lagged_chol = LaggedKrylov::new(
+        SparseCholesky::new(params.threads),
+        LaggedSettings::default(),
+    );
     let unsymmetric = LaggedSettings {
         symmetric_part: false,
         refactor_above: 12,
@@ -180,7 +198,9 @@ fn run_in_pool(
         let s = &mut run.summary;
         let contact = p.contact.as_ref().unwrap();
         s.max_penetration = s.max_penetration.max(contact.max_penetration());
-        s.max_kinetic_energy = s.max_kinetic_energy.max(p.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy));
+        s.max_kinetic_energy = s
+            .max_kinetic_energy
+            .max(p.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy));
         s.pattern_rebuilds = contact.pattern_rebuilds;
         s.increments += 1;
         s.newton_iterations += report.iterations;
@@ -193,7 +213,8 @@ fn run_in_pool(
             s.peak_normal_force = rec.normal_force();
             s.u_at_peak_normal = rec.u;
         }
-        let separated = rec.n_contact == 0 && last_contact_u.is_some_and(|u0| rec.u - u0 >= params.separation_margin);
+        let separated = rec.n_contact == 0
+            && last_contact_u.is_some_and(|u0| rec.u - u0 >= params.separation_margin);
         let verdict = on_increment(&rec, p, report);
         run.records.push(rec);
         if separated {
@@ -202,7 +223,14 @@ fn run_in_pool(
         }
         verdict
     };
-    solve_incrementally(&mut problem, linear, vec![0.0; n], &newton, &increments, &mut observer)?;
+    solve_incrementally(
+        &mut problem,
+        linear,
+        vec![0.0; n],
+        &newton,
+        &increments,
+        &mut observer,
+    )?;
     let stats = match params.linear_solver {
         LinearSolverChoice::Lu => None,
         LinearSolverChoice::LaggedLu => Some(lagged_lu.stats),

@@ -15,7 +15,10 @@ use crate::mesh::{spp_mesh, Face, Mesh, MeshError};
 use crate::problem::{prescribe, ContactSet, Problem};
 
 fn faces(mesh: &Mesh, names: &[&str]) -> Vec<Face> {
-    names.iter().flat_map(|n| mesh.face_sets[*n].iter().copied()).collect()
+    names
+        .iter()
+        .flat_map(|n| mesh.face_sets[*n].iter().copied())
+        .collect()
 }
 
 /// The contact law of a run.

@@ -33,8 +33,13 @@ fn section_properties(mesh: &Mesh) -> (f64, f64) {
     for f in &mesh.face_sets["base"] {
         let x = f.nodes.map(|n| mesh.nodes[n]);
         for (s, t) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
-            let n = [(1.0 - s) * (1.0 - t), (1.0 + s) * (1.0 - t), (1.0 + s) * (1.0 + t), (1.0 - s) * (1.0 + t)]
-                .map(|v| 0.25 * v);
+            let n = [
+                (1.0 - s) * (1.0 - t),
+                (1.0 + s) * (1.0 - t),
+                (1.0 + s) * (1.0 + t),
+                (1.0 - s) * (1.0 + t),
+            ]
+            .map(|v| 0.25 * v);
             let d = |c: usize, ds: bool| -> f64 {
                 let dn = if ds {
                     [-(1.0 - t), 1.0 - t, 1.0 + t, -(1.0 + t)]
@@ -68,17 +73,33 @@ fn tip_deflection(formulation: Formulation, bulk_ratio: f64) -> (f64, f64) {
     // hex8's own bending (shear-locking) error stays near 3.5%.
     let mesh = cylinder(RADIUS, LENGTH, 4, 2, 48);
     // Small force: deflection ~1e-4 L, so the finite-strain answer is linear.
-    let force = 1e-4 * 3.0 * m.youngs_modulus() * std::f64::consts::PI / 4.0 * RADIUS.powi(4) / LENGTH.powi(2);
+    let force = 1e-4 * 3.0 * m.youngs_modulus() * std::f64::consts::PI / 4.0 * RADIUS.powi(4)
+        / LENGTH.powi(2);
     let section = section_properties(&mesh);
     let tip = nodal_areas(&mesh, "tip");
     let tip_area: f64 = tip.iter().map(|(_, a)| a).sum();
-    let loads: Vec<(usize, f64)> = tip.iter().map(|&(n, a)| (3 * n, force * a / tip_area)).collect();
-    let mut bc: Vec<_> = (0..3).flat_map(|c| prescribe(&mesh.node_sets["base"], c, 0.0)).collect();
+    let loads: Vec<(usize, f64)> = tip
+        .iter()
+        .map(|&(n, a)| (3 * n, force * a / tip_area))
+        .collect();
+    let mut bc: Vec<_> = (0..3)
+        .flat_map(|c| prescribe(&mesh.node_sets["base"], c, 0.0))
+        .collect();
     bc.sort_by_key(|p| p.dof);
     let mut p = Problem::new(mesh, m, formulation, bc, &loads);
     // The problem is linear at this load: 1e-7 of the force is ample for 5%.
-    let newton = NewtonSettings { force_tolerance: 1e-7, ..NewtonSettings::default() };
-    solve(&mut p, newton, IncrementSettings { initial_step: 1.0, ..Default::default() });
+    let newton = NewtonSettings {
+        force_tolerance: 1e-7,
+        ..NewtonSettings::default()
+    };
+    solve(
+        &mut p,
+        newton,
+        IncrementSettings {
+            initial_step: 1.0,
+            ..Default::default()
+        },
+    );
     let u = p.displacement();
     let delta = tip.iter().map(|&(n, a)| u[3 * n] * a).sum::<f64>() / tip_area;
     (delta, timoshenko(&m, force, section))
@@ -98,8 +119,16 @@ fn mean_dilatation_hex8_does_not_lock_where_the_displacement_hex8_does() {
             100.0 * plain_stiffening
         );
         // Issue 2 acceptance: within 5% of Timoshenko ...
-        assert!(md_err.abs() < 0.05, "mean dilatation off by {:.2}%", 100.0 * md_err);
+        assert!(
+            md_err.abs() < 0.05,
+            "mean dilatation off by {:.2}%",
+            100.0 * md_err
+        );
         // ... on a mesh where the plain displacement hex8 is > 20% too stiff.
-        assert!(plain_stiffening > 0.20, "plain hex8 only {:.1}% too stiff", 100.0 * plain_stiffening);
+        assert!(
+            plain_stiffening > 0.20,
+            "plain hex8 only {:.1}% too stiff",
+            100.0 * plain_stiffening
+        );
     }
 }

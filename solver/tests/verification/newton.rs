@@ -13,7 +13,9 @@ fn newton_converges_quadratically_on_a_large_bending_step() {
     // sideways and 0.5 mm down in four increments: large rotations and
     // strains; the last increment's Newton history is examined.
     let mesh = cylinder(1.5, 4.8, 3, 2, 8);
-    let mut bc: Vec<_> = (0..3).flat_map(|c| prescribe(&mesh.node_sets["base"], c, 0.0)).collect();
+    let mut bc: Vec<_> = (0..3)
+        .flat_map(|c| prescribe(&mesh.node_sets["base"], c, 0.0))
+        .collect();
     bc.extend(prescribe(&mesh.node_sets["tip"], 1, 2.0));
     bc.extend(prescribe(&mesh.node_sets["tip"], 2, -0.5));
     bc.sort_by_key(|p| p.dof);
@@ -22,7 +24,11 @@ fn newton_converges_quadratically_on_a_large_bending_step() {
         force_tolerance: 1e-11,
         ..NewtonSettings::default()
     };
-    let inc = IncrementSettings { initial_step: 0.25, max_step: 0.25, ..Default::default() };
+    let inc = IncrementSettings {
+        initial_step: 0.25,
+        max_step: 0.25,
+        ..Default::default()
+    };
     let sol = solve(&mut p, newton, inc);
     let last = sol.increments.last().unwrap();
     assert_eq!(last.load_factor, 1.0);
@@ -37,9 +43,19 @@ fn newton_converges_quadratically_on_a_large_bending_step() {
         .filter(|&k| digits[k] >= 1.0 && h[k + 1] > 1e-12 * h[0])
         .collect();
     let &last_k = above.last().expect("asymptotic iterations");
-    assert!(digits[last_k + 1] >= 2.0 * digits[last_k], "last: {} -> {} digits", digits[last_k], digits[last_k + 1]);
+    assert!(
+        digits[last_k + 1] >= 2.0 * digits[last_k],
+        "last: {} -> {} digits",
+        digits[last_k],
+        digits[last_k + 1]
+    );
     for &k in above.iter().rev().take(3) {
-        assert!(digits[k + 1] >= 1.5 * digits[k], "iteration {k}: {} -> {} digits", digits[k], digits[k + 1]);
+        assert!(
+            digits[k + 1] >= 1.5 * digits[k],
+            "iteration {k}: {} -> {} digits",
+            digits[k],
+            digits[k + 1]
+        );
     }
     assert!(last.iterations <= 12);
 }

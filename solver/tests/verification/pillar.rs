@@ -10,7 +10,10 @@ use spp_solver::problem::{prescribe, Problem};
 
 #[test]
 fn bottom_body_tip_pushed_sideways_balances_its_base_reaction() {
-    let geom = SppGeometry { mesh_size: 0.6, ..SppGeometry::default() };
+    let geom = SppGeometry {
+        mesh_size: 0.6,
+        ..SppGeometry::default()
+    };
     let mesh = cylinder_on_block(&geom).unwrap();
     let base = mesh.node_sets["bottom_fixed"].clone();
     let tip = mesh.node_sets["pillar0_tip"].clone();
@@ -18,8 +21,18 @@ fn bottom_body_tip_pushed_sideways_balances_its_base_reaction() {
     bc.extend(prescribe(&tip, 1, 1.0));
     bc.sort_by_key(|p| p.dof);
     let mut p = Problem::new(mesh, NeoHooke::PDMS, Formulation::MeanDilatation, bc, &[]);
-    let newton = NewtonSettings { force_tolerance: 1e-11, ..NewtonSettings::default() };
-    let sol = solve(&mut p, newton, IncrementSettings { initial_step: 0.5, ..Default::default() });
+    let newton = NewtonSettings {
+        force_tolerance: 1e-11,
+        ..NewtonSettings::default()
+    };
+    let sol = solve(
+        &mut p,
+        newton,
+        IncrementSettings {
+            initial_step: 0.5,
+            ..Default::default()
+        },
+    );
     let tip_force = p.resultant(&tip);
     let base_force = p.resultant(&base);
     eprintln!(

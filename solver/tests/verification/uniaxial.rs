@@ -63,9 +63,17 @@ fn uniaxial_stretch_to_1_5_matches_the_analytic_stress() {
             }
         }
         // Issue 2 acceptance: 1e-6 relative (homogeneous field, Newton to 1e-11).
-        assert!(worst < 1e-6, "{formulation:?}: relative stress error {worst:e}");
+        assert!(
+            worst < 1e-6,
+            "{formulation:?}: relative stress error {worst:e}"
+        );
         // The lateral stretch shows in the corner node at (1, 1, 2).
-        let corner = p.mesh.nodes.iter().position(|x| *x == [1.0, 1.0, 2.0]).unwrap();
+        let corner = p
+            .mesh
+            .nodes
+            .iter()
+            .position(|x| *x == [1.0, 1.0, 2.0])
+            .unwrap();
         assert!((1.0 + u[3 * corner] - lt).abs() < 1e-8);
         eprintln!("uniaxial {formulation:?}: sigma_zz = {s_axial:.6} MPa, lt = {lt:.8}, worst rel. error {worst:.2e}");
     }
