@@ -1,11 +1,8 @@
 //! `spp`: single-pillar-pair contact simulations. The command-line front end;
 //! all numerics live in the `spp-solver` crate.
 
-mod cli;
-mod results;
-mod vtu;
-
 use clap::{Parser, Subcommand};
+use spp::cli;
 
 #[derive(Parser)]
 #[command(

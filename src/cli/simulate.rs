@@ -1,18 +1,22 @@
-//! `spp simulate`: one SPP run with a progress line per increment on stderr
-//! and a summary at the end.
+//! `spp simulate`: one SPP run with a progress line per increment on stderr,
+//! the HDF5 result file, and a summary at the end.
 
-use super::geometry::GeometryArgs;
+use crate::params::JobParams;
+use crate::simulation::{run_simulation, Output};
 use clap::Args;
-use spp_solver::contact::law::Adhesion;
 use spp_solver::nonlinear::Control;
-use spp_solver::spp::{run_spp, LinearSolverChoice, SppParams};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The flags are the sweep-spec parameters with dashes (see `JobParams`).
 #[derive(Args, Clone, Debug)]
 pub struct SimulateArgs {
-    #[command(flatten)]
-    pub geometry: GeometryArgs,
+    /// Lateral overlap l_x = 1 - dx/(2R), in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub lx: f64,
+    /// Height of contact H_c (mm), in (0, L].
+    #[arg(long, default_value_t = 2.8)]
+    pub hc: f64,
     /// Coulomb friction coefficient.
     #[arg(long, default_value_t = 0.4)]
     pub mu: f64,
@@ -22,15 +26,18 @@ pub struct SimulateArgs {
     /// Bulk modulus over shear modulus, K/G.
     #[arg(long, default_value_t = 100.0)]
     pub bulk_ratio: f64,
+    /// Element size s in and near the pillars (mm).
+    #[arg(long, default_value_t = 0.5)]
+    pub mesh_size: f64,
+    /// Pillar height L (mm).
+    #[arg(long, default_value_t = 4.8)]
+    pub pillar_height: f64,
     /// Largest driver displacement (mm); default 2|y0| + 2L (the run stops by itself after separation).
     #[arg(long)]
     pub u_max: Option<f64>,
     /// Driving speed (mm/s).
     #[arg(long, default_value_t = 0.2)]
     pub speed: f64,
-    /// Threads for assembly and factorization.
-    #[arg(long, default_value_t = 1)]
-    pub threads: usize,
     /// Work of adhesion W (J/m^2); enables adhesion.
     #[arg(long)]
     pub adhesion_work: Option<f64>,
@@ -43,55 +50,49 @@ pub struct SimulateArgs {
     /// Contact between each pillar tip and the opposite substrate.
     #[arg(long)]
     pub tip_contact: bool,
-    /// Linear solver: lagged-lu (default), lagged-cholesky or lu.
-    #[arg(long, default_value = "lagged-lu", value_parser = parse_linear_solver)]
-    pub linear_solver: LinearSolverChoice,
-    /// Result file (HDF5).
+    /// Solver threads.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Result file (HDF5, schema spp-result/1; see docs/results.md).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Store the displacement field every N increments (and the last).
+    #[arg(long, default_value_t = 10)]
+    pub frame_stride: usize,
 }
 
 impl SimulateArgs {
-    pub fn params(&self) -> SppParams {
-        SppParams {
-            geometry: self.geometry.geometry(),
+    pub fn params(&self) -> JobParams {
+        JobParams {
+            lx: self.lx,
+            hc: self.hc,
+            mu: self.mu,
             shear_modulus: self.shear_modulus,
             bulk_ratio: self.bulk_ratio,
-            friction_coefficient: self.mu,
+            mesh_size: self.mesh_size,
+            pillar_height: self.pillar_height,
             u_max: self.u_max,
             speed: self.speed,
-            threads: self.threads,
-            linear_solver: self.linear_solver,
-            tip_contact: self.tip_contact,
+            adhesion_work: self.adhesion_work,
+            adhesion_range: self.adhesion_range,
             shear_strength: self.shear_strength,
-            // 1 J/m^2 = 1e-3 N/mm.
-            adhesion: self.adhesion_work.map(|w| Adhesion {
-                work: 1e-3 * w,
-                range: self.adhesion_range,
-            }),
-            ..SppParams::default()
+            tip_contact: self.tip_contact,
         }
-    }
-}
-
-fn parse_linear_solver(s: &str) -> Result<LinearSolverChoice, String> {
-    match s {
-        "lu" => Ok(LinearSolverChoice::Lu),
-        "lagged-lu" => Ok(LinearSolverChoice::LaggedLu),
-        "lagged-cholesky" => Ok(LinearSolverChoice::LaggedCholesky),
-        _ => Err(format!(
-            "unknown linear solver {s:?}: use lagged-lu, lagged-cholesky or lu"
-        )),
     }
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let params = args.params();
     let start = Instant::now();
-    let run = run_spp(&params, |rec, _, report| {
+    let output = args.out.as_deref().map(|path| Output {
+        path,
+        frame_stride: args.frame_stride,
+    });
+    let mut n = 0;
+    let s = run_simulation(&params, output, args.threads, |rec| {
+        n += 1;
         eprintln!(
-            "inc {:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  cut {}  [asm {:.2}s fac {:.2}s sol {:.2}s]",
-            report.increment,
+            "inc {n:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  t {:6.1}s",
             rec.u,
             rec.shear_force(),
             rec.normal_force(),
@@ -99,15 +100,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             rec.cs_over_cn(),
             rec.n_contact,
             rec.stick_fraction,
-            report.iterations,
-            report.cutbacks,
-            report.timings.assembly.as_secs_f64(),
-            report.timings.factorization.as_secs_f64(),
-            report.timings.solve.as_secs_f64()
+            rec.newton_iterations,
+            start.elapsed().as_secs_f64()
         );
         Control::Continue
     })?;
-    let s = &run.summary;
     println!(
         "peak shear force   {:.6e} N at u = {:.4} mm",
         s.peak_shear_force, s.u_at_peak_shear
@@ -129,8 +126,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         s.factorizations, s.gmres_iterations
     );
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    if args.out.is_some() {
-        anyhow::bail!("--out: the HDF5 result file is not wired in yet");
+    if let Some(p) = &args.out {
+        println!("wrote {}", p.display());
     }
     Ok(())
 }

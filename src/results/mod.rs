@@ -9,10 +9,6 @@
 //! HDF5 calls are serialized by the library: use the writer from one thread
 //! (the worker that owns the run).
 
-// The CLI does not run jobs yet; the writer and reader are exercised by the
-// tests of this module until the driver and the service call them.
-#![allow(dead_code)]
-
 mod h5;
 pub mod reader;
 pub mod schema;

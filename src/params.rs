@@ -1,0 +1,175 @@
+//! The parameters of one simulation job, as users write them in sweep specs
+//! and as `spp simulate` takes them (names with underscores, same units:
+//! mm, MPa, mm/s, J/m^2), with the validity ranges of SPEC section 1.
+
+use serde::{Deserialize, Serialize};
+use spp_solver::contact::law::Adhesion;
+use spp_solver::mesh::SppGeometry;
+use spp_solver::spp::SppParams;
+
+/// One job's physical and numerical parameters. Unknown fields are rejected.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JobParams {
+    /// Lateral overlap l_x = 1 - dx/(2R).
+    pub lx: f64,
+    /// Height of contact H_c (mm).
+    pub hc: f64,
+    /// Coulomb friction coefficient.
+    pub mu: f64,
+    /// Shear modulus G (MPa).
+    pub shear_modulus: f64,
+    /// K / G.
+    pub bulk_ratio: f64,
+    /// Element size s (mm).
+    pub mesh_size: f64,
+    /// Pillar height L (mm).
+    pub pillar_height: f64,
+    /// Driver travel (mm); None = automatic (the run stops after separation).
+    pub u_max: Option<f64>,
+    /// Driving speed (mm/s).
+    pub speed: f64,
+    /// Work of adhesion W (J/m^2); None or 0 = no adhesion.
+    pub adhesion_work: Option<f64>,
+    /// Range of adhesion delta (mm).
+    pub adhesion_range: f64,
+    /// Interfacial shear strength tau0 (MPa).
+    pub shear_strength: f64,
+    /// Contact of each pillar tip with the opposite substrate.
+    pub tip_contact: bool,
+}
+
+impl Default for JobParams {
+    fn default() -> Self {
+        JobParams {
+            lx: 1.0,
+            hc: 2.8,
+            mu: 0.4,
+            shear_modulus: 0.65,
+            bulk_ratio: 100.0,
+            mesh_size: 0.5,
+            pillar_height: 4.8,
+            u_max: None,
+            speed: 0.2,
+            adhesion_work: None,
+            adhesion_range: 0.05,
+            shear_strength: 0.0,
+            tip_contact: false,
+        }
+    }
+}
+
+/// A field outside its allowed range.
+#[derive(Clone, Debug, PartialEq, Serialize, thiserror::Error)]
+#[error("{field} = {value} is outside the allowed range {allowed}")]
+pub struct FieldError {
+    pub field: &'static str,
+    pub value: f64,
+    pub allowed: String,
+}
+
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: impl Into<String>,
+) -> Result<(), FieldError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(FieldError {
+            field,
+            value,
+            allowed: allowed.into(),
+        })
+    }
+}
+
+impl JobParams {
+    /// Checks every field against SPEC section 1 and the solver's limits;
+    /// returns all offending fields.
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        let l = self.pillar_height;
+        let checks = [
+            check("pillar_height", l, (1.0..=20.0).contains(&l), "[1, 20] mm"),
+            check("lx", self.lx, self.lx > 0.0 && self.lx <= 1.0, "(0, 1] (l_x <= 0: the pillars never touch)"),
+            check("hc", self.hc, self.hc > 0.0 && self.hc <= l, format!("(0, {l}] mm = (0, pillar_height] (H_c <= 0: the pillars never touch; H_c > L: they would pierce the substrates)")),
+            check("mu", self.mu, (0.0..=2.0).contains(&self.mu), "[0, 2]"),
+            check("shear_modulus", self.shear_modulus, self.shear_modulus > 0.0 && self.shear_modulus <= 1e3, "(0, 1000] MPa"),
+            check("bulk_ratio", self.bulk_ratio, (2.0..=1e4).contains(&self.bulk_ratio), "[2, 10000]"),
+            check("mesh_size", self.mesh_size, (0.1..=1.0).contains(&self.mesh_size), "[0.1, 1] mm"),
+            check("u_max", self.u_max.unwrap_or(1.0), self.u_max.is_none_or(|u| u > 0.0 && u <= 50.0), "(0, 50] mm or null (automatic)"),
+            check("speed", self.speed, self.speed > 0.0 && self.speed <= 100.0, "(0, 100] mm/s"),
+            check("adhesion_work", self.adhesion_work.unwrap_or(0.0), self.adhesion_work.is_none_or(|w| (0.0..=10.0).contains(&w)), "[0, 10] J/m^2 or null"),
+            check("adhesion_range", self.adhesion_range, self.adhesion_range > 0.0 && self.adhesion_range <= 1.0, "(0, 1] mm"),
+            check("shear_strength", self.shear_strength, (0.0..=10.0).contains(&self.shear_strength), "[0, 10] MPa"),
+        ];
+        let errors: Vec<FieldError> = checks.into_iter().filter_map(Result::err).collect();
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(errors)
+        }
+    }
+
+    /// The solver's parameters for this job with `threads` solver threads.
+    pub fn to_spp(&self, threads: usize) -> SppParams {
+        SppParams {
+            geometry: SppGeometry {
+                lateral_overlap: self.lx,
+                height_of_contact: self.hc,
+                mesh_size: self.mesh_size,
+                pillar_height: self.pillar_height,
+                ..SppGeometry::default()
+            },
+            shear_modulus: self.shear_modulus,
+            bulk_ratio: self.bulk_ratio,
+            friction_coefficient: self.mu,
+            u_max: self.u_max,
+            speed: self.speed,
+            tip_contact: self.tip_contact,
+            shear_strength: self.shear_strength,
+            // 1 J/m^2 = 1e-3 N/mm.
+            adhesion: self.adhesion_work.filter(|&w| w > 0.0).map(|w| Adhesion {
+                work: 1e-3 * w,
+                range: self.adhesion_range,
+            }),
+            threads,
+            ..SppParams::default()
+        }
+    }
+
+    /// Canonical JSON (field order fixed), for content hashes and files.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("parameters serialize")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_fields_are_named_with_their_range() {
+        assert!(JobParams::default().validate().is_ok());
+        let bad = JobParams {
+            hc: 5.0,
+            lx: 0.0,
+            ..JobParams::default()
+        };
+        let errs = bad.validate().unwrap_err();
+        let fields: Vec<_> = errs.iter().map(|e| e.field).collect();
+        assert_eq!(fields, vec!["lx", "hc"]);
+        assert!(errs[1]
+            .to_string()
+            .contains("hc = 5 is outside the allowed range (0, 4.8]"));
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected_and_missing_ones_default() {
+        let p: JobParams = serde_json::from_str(r#"{"lx": 0.5, "hc": 1.8}"#).unwrap();
+        assert_eq!((p.lx, p.hc, p.mu), (0.5, 1.8, 0.4));
+        let e = serde_json::from_str::<JobParams>(r#"{"lx": 0.5, "friction": 0.3}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `friction`"), "{e}");
+    }
+}

@@ -1,0 +1,61 @@
+//! One simulation job end to end: the SPP run of the solver crate, its
+//! increments streamed into the HDF5 result file (written under a temporary
+//! name and renamed when complete). Shared by `spp simulate` and the
+//! service's workers.
+
+use crate::params::JobParams;
+use crate::results::writer::ResultWriter;
+use anyhow::Context;
+use spp_solver::nonlinear::Control;
+use spp_solver::spp::record::IncrementRecord;
+use spp_solver::spp::{run_spp, SppSummary};
+use std::path::Path;
+
+/// Where and how often to write.
+#[derive(Clone, Copy, Debug)]
+pub struct Output<'a> {
+    pub path: &'a Path,
+    /// Store the displacement field every this many increments (and the last).
+    pub frame_stride: usize,
+}
+
+/// Runs `params` on `threads` solver threads; `on_increment` sees each
+/// record (progress, cancellation). Returns the run's summary.
+pub fn run_simulation(
+    params: &JobParams,
+    output: Option<Output<'_>>,
+    threads: usize,
+    mut on_increment: impl FnMut(&IncrementRecord) -> Control + Send,
+) -> anyhow::Result<SppSummary> {
+    if let Err(errors) = params.validate() {
+        let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
+        anyhow::bail!("invalid parameters: {}", text.join("; "));
+    }
+    let spp = params.to_spp(threads);
+    // The file is laid out at the first increment, from the run's own mesh.
+    let mut writer: Option<ResultWriter> = None;
+    let mut write_error: Option<anyhow::Error> = None;
+    let json = params.to_json();
+    let run = run_spp(&spp, |rec, problem, _| {
+        if let Some(o) = output {
+            let w = match writer.as_mut() {
+                Some(w) => Ok(w),
+                None => ResultWriter::create(o.path, &json, &problem.mesh, o.frame_stride)
+                    .map(|w| writer.insert(w)),
+            };
+            if let Err(e) = w.and_then(|w| w.append(rec, Some(problem.displacement()))) {
+                write_error = Some(e.into());
+                return Control::Cancel;
+            }
+        }
+        on_increment(rec)
+    });
+    if let Some(e) = write_error {
+        return Err(e.context("writing the result file"));
+    }
+    let run = run?;
+    if let Some(w) = writer {
+        w.finish().context("finishing the result file")?;
+    }
+    Ok(run.summary)
+}
