@@ -1,8 +1,15 @@
-//! The `spp` application: command line, result files and (later) the sweep
+//! The `spp` application: command line, result files and the sweep
 //! service around the pure `spp-solver` crate. All I/O lives here.
 
 pub mod cli;
+pub mod config;
+pub mod http;
 pub mod params;
+pub mod plot;
+pub mod queue;
 pub mod results;
 pub mod simulation;
+pub mod startup;
+pub mod sweep;
 pub mod vtu;
+pub mod worker;

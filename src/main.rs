@@ -23,6 +23,8 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
+    /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
+    Serve(cli::serve::ServeArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -30,5 +32,6 @@ fn main() -> anyhow::Result<()> {
         Command::Mesh(args) => cli::mesh::run(args),
         Command::BenchNewton(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
+        Command::Serve(args) => cli::serve::run(args),
     }
 }

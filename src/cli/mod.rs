@@ -3,4 +3,5 @@
 pub mod bench;
 pub mod geometry;
 pub mod mesh;
+pub mod serve;
 pub mod simulate;

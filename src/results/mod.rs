@@ -9,10 +9,11 @@
 //! HDF5 calls are serialized by the library: use the writer from one thread
 //! (the worker that owns the run).
 
+pub mod bundle;
 mod h5;
 pub mod reader;
 pub mod schema;
-mod timestamp;
+pub mod timestamp;
 pub mod writer;
 
 #[cfg(test)]

@@ -1,0 +1,65 @@
+//! The service's settings, in one place: `spp serve` fills them from its
+//! flags (whose defaults are the embedded defaults), tests build them
+//! directly.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// Holds `spp.sqlite` (WAL), `results/` and `spp.lock`.
+    pub data_dir: PathBuf,
+    /// Address to listen on; port 0 picks a free port.
+    pub bind: SocketAddr,
+    /// CPU cores the worker pool may keep busy: jobs at once, one solver
+    /// thread each. 0 = accept and queue jobs, run none.
+    pub cores: usize,
+    /// Largest request body (bytes).
+    pub max_body_bytes: usize,
+    /// Most jobs in one sweep.
+    pub max_jobs_per_sweep: usize,
+    /// Progress and heartbeats go to the database this often.
+    pub progress_interval: Duration,
+    /// A running job without a heartbeat for this long is orphaned.
+    pub lease_timeout: Duration,
+    /// The reaper looks for orphans this often.
+    pub reap_interval: Duration,
+    /// On SIGTERM, running jobs get this long to finish before they are
+    /// stopped and queued again.
+    pub shutdown_grace: Duration,
+    /// Displacement field stored every this many increments.
+    pub frame_stride: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            data_dir: PathBuf::from("spp-data"),
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            cores: 2,
+            max_body_bytes: 1 << 20,
+            max_jobs_per_sweep: 1000,
+            progress_interval: Duration::from_secs(1),
+            lease_timeout: Duration::from_secs(30),
+            reap_interval: Duration::from_secs(10),
+            shutdown_grace: Duration::from_secs(20),
+            frame_stride: 10,
+        }
+    }
+}
+
+impl Settings {
+    pub fn results_dir(&self) -> PathBuf {
+        self.data_dir.join("results")
+    }
+
+    pub fn database_path(&self) -> PathBuf {
+        self.data_dir.join("spp.sqlite")
+    }
+
+    /// Scratch space (sweep files being built).
+    pub fn tmp_dir(&self) -> PathBuf {
+        self.data_dir.join("tmp")
+    }
+}

@@ -1,0 +1,117 @@
+//! `ApiError`: every failed request answers with a status, a
+//! machine-readable `code` and a `message` a person understands, plus
+//! `errors` (one per offending field) or `field` where they apply.
+
+use crate::queue::store::StoreError;
+use crate::sweep::{ParamError, SpecError};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::Serialize;
+
+#[derive(Debug, Serialize)]
+pub struct ApiError {
+    #[serde(skip)]
+    pub status: StatusCode,
+    pub code: &'static str,
+    pub message: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub errors: Option<Vec<ParamError>>,
+}
+
+impl ApiError {
+    pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            code,
+            message: message.into(),
+            field: None,
+            errors: None,
+        }
+    }
+
+    pub fn not_found(code: &'static str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, code, message)
+    }
+
+    pub fn conflict(code: &'static str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::CONFLICT, code, message)
+    }
+
+    pub fn unprocessable(code: &'static str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::UNPROCESSABLE_ENTITY, code, message)
+    }
+
+    pub fn internal(e: impl std::fmt::Display) -> Self {
+        tracing::error!("internal error: {e}");
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            format!("the server failed to handle the request: {e}"),
+        )
+    }
+
+    pub fn with_field(mut self, field: impl Into<String>) -> Self {
+        self.field = Some(field.into());
+        self
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        (self.status, Json(&self)).into_response()
+    }
+}
+
+impl From<sqlx::Error> for ApiError {
+    fn from(e: sqlx::Error) -> Self {
+        ApiError::internal(format!("database: {e}"))
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::Db(e) => e.into(),
+            e @ StoreError::IdempotencyConflict { .. } => {
+                ApiError::unprocessable("idempotency_key_reused", e.to_string())
+            }
+        }
+    }
+}
+
+impl From<SpecError> for ApiError {
+    fn from(e: SpecError) -> Self {
+        let message = e.to_string();
+        match e {
+            SpecError::UnknownField { field, .. } => {
+                ApiError::unprocessable("unknown_field", message).with_field(field)
+            }
+            SpecError::EmptyList { field, .. } => {
+                ApiError::unprocessable("empty_list", message).with_field(field)
+            }
+            SpecError::ZipLengths { .. } => ApiError::unprocessable("zip_length_mismatch", message),
+            SpecError::Overlap { field, .. } => {
+                ApiError::unprocessable("overlapping_field", message).with_field(field)
+            }
+            SpecError::TooMany { .. } => {
+                ApiError::new(StatusCode::PAYLOAD_TOO_LARGE, "sweep_too_large", message)
+            }
+            SpecError::Invalid { errors } => {
+                let first: Vec<String> = errors
+                    .iter()
+                    .take(3)
+                    .map(|e| format!("{} = {} is outside {}", e.field, e.value, e.allowed))
+                    .collect();
+                let mut err = ApiError::unprocessable(
+                    "invalid_params",
+                    format!("invalid job parameters: {}", first.join("; ")),
+                );
+                err.errors = Some(errors);
+                err
+            }
+        }
+    }
+}

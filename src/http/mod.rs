@@ -1,0 +1,94 @@
+//! The JSON API (`/v1/...`, `/metrics`), one file per resource; every
+//! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
+//! The OpenAPI document `openapi.json` describes every route below.
+
+mod error;
+mod files;
+mod health;
+mod jobs;
+mod metrics;
+mod sweeps;
+mod views;
+
+pub use error::ApiError;
+
+use crate::config::Settings;
+use crate::worker::PoolHandle;
+use axum::extract::DefaultBodyLimit;
+use axum::routing::{get, post};
+use axum::Router;
+use sqlx::SqlitePool;
+use std::sync::Arc;
+
+/// What every handler gets.
+#[derive(Clone)]
+pub struct AppState {
+    pub db: SqlitePool,
+    pub settings: Arc<Settings>,
+    pub pool: Arc<PoolHandle>,
+}
+
+impl AppState {
+    pub fn new(db: SqlitePool, settings: Settings, pool: Arc<PoolHandle>) -> Self {
+        AppState {
+            db,
+            settings: Arc::new(settings),
+            pool,
+        }
+    }
+}
+
+/// The served OpenAPI 3 document.
+pub const OPENAPI: &str = include_str!("openapi.json");
+
+/// Every route: (method, path), as in [`OPENAPI`].
+pub const ROUTES: [(&str, &str); 14] = [
+    ("get", "/v1/health"),
+    ("get", "/metrics"),
+    ("get", "/v1/openapi.json"),
+    ("post", "/v1/sweeps"),
+    ("get", "/v1/sweeps"),
+    ("get", "/v1/sweeps/{id}"),
+    ("post", "/v1/sweeps/{id}/cancel"),
+    ("get", "/v1/sweeps/{id}/results.h5"),
+    ("get", "/v1/sweeps/{id}/plot.svg"),
+    ("get", "/v1/jobs/{id}"),
+    ("get", "/v1/jobs/{id}/result.h5"),
+    ("get", "/v1/jobs/{id}/history.csv"),
+    ("get", "/v1/jobs/{id}/plot.svg"),
+    ("get", "/v1/sweeps/{id}/jobs"),
+];
+
+pub fn router(state: AppState) -> Router {
+    let limit = state.settings.max_body_bytes;
+    Router::new()
+        .route("/v1/health", get(health::health))
+        .route("/metrics", get(metrics::metrics))
+        .route(
+            "/v1/openapi.json",
+            get(|| async { ([("content-type", "application/json")], OPENAPI) }),
+        )
+        .route("/v1/sweeps", post(sweeps::create).get(sweeps::list))
+        .route("/v1/sweeps/{id}", get(sweeps::show))
+        .route("/v1/sweeps/{id}/jobs", get(sweeps::jobs))
+        .route("/v1/sweeps/{id}/cancel", post(sweeps::cancel))
+        .route("/v1/sweeps/{id}/results.h5", get(files::sweep_results))
+        .route("/v1/sweeps/{id}/plot.svg", get(files::sweep_plot))
+        .route("/v1/jobs/{id}", get(jobs::show))
+        .route("/v1/jobs/{id}/result.h5", get(files::job_result))
+        .route("/v1/jobs/{id}/history.csv", get(files::job_history))
+        .route("/v1/jobs/{id}/plot.svg", get(files::job_plot))
+        .fallback(|| async { ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json") })
+        .layer(DefaultBodyLimit::max(limit))
+        .with_state(state)
+}
+
+/// Parses an `{id}` path segment; anything but an integer names no resource.
+pub(crate) fn parse_id(kind: &str, raw: &str) -> Result<i64, ApiError> {
+    raw.parse().map_err(|_| {
+        ApiError::not_found(
+            "not_found",
+            format!("there is no {kind} {raw:?}: {kind} ids are integers"),
+        )
+    })
+}

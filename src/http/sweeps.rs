@@ -1,0 +1,190 @@
+//! `/v1/sweeps`: submit (validated, idempotent by `Idempotency-Key`),
+//! list (paged, newest first), show (counts, progress, time left), list
+//! jobs, cancel.
+
+use super::views::{job_view, now_secs, sweep_view, JobView, SweepView};
+use super::{parse_id, ApiError, AppState};
+use crate::queue::store::{self, NewSweep};
+use crate::sweep::SweepSpec;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode};
+use axum::response::IntoResponse;
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+#[derive(Serialize)]
+pub struct Created {
+    pub id: i64,
+    pub jobs: Vec<i64>,
+    pub count: usize,
+}
+
+/// `unknown field `x`, expected ...` -> `x`.
+fn unknown_field(message: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown field `")?;
+    Some(rest.split('`').next()?.to_string())
+}
+
+pub async fn create(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<impl IntoResponse, ApiError> {
+    let limit = state.settings.max_body_bytes;
+    let body = body.map_err(|r| {
+        if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "body_too_large",
+                format!("the request body is larger than the limit of {limit} bytes"),
+            )
+        } else {
+            ApiError::new(StatusCode::BAD_REQUEST, "unreadable_body", r.body_text())
+        }
+    })?;
+    let key = match headers.get("idempotency-key") {
+        None => None,
+        Some(v) => match v.to_str() {
+            Ok(k) if !k.is_empty() && k.len() <= 255 => Some(k.to_string()),
+            _ => {
+                return Err(ApiError::new(
+                    StatusCode::BAD_REQUEST,
+                    "bad_idempotency_key",
+                    "the Idempotency-Key header must be 1 to 255 visible ASCII characters",
+                ))
+            }
+        },
+    };
+    let spec: SweepSpec = serde_json::from_slice(&body).map_err(|e| {
+        let message = e.to_string();
+        let field = unknown_field(&message);
+        let err = ApiError::unprocessable(
+            if field.is_some() {
+                "unknown_field"
+            } else {
+                "invalid_body"
+            },
+            format!("the sweep spec is not valid: {message}"),
+        );
+        match field {
+            Some(f) => err.with_field(f),
+            None => err,
+        }
+    })?;
+    let jobs = spec.expand(state.settings.max_jobs_per_sweep)?;
+    let request_hash: String = Sha256::digest(&body)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let submitted = store::submit(
+        &state.db,
+        NewSweep {
+            name: spec.name.clone(),
+            spec_json: serde_json::to_string(&spec).map_err(ApiError::internal)?,
+            idempotency_key: key,
+            request_hash,
+            jobs,
+        },
+    )
+    .await?;
+    if !submitted.replayed {
+        tracing::info!(sweep = submitted.sweep_id, jobs = submitted.job_ids.len(), "sweep submitted");
+        state.pool.wake.notify_one();
+    }
+    let mut headers = HeaderMap::new();
+    let location = format!("/v1/sweeps/{}", submitted.sweep_id);
+    headers.insert("location", HeaderValue::from_str(&location).map_err(ApiError::internal)?);
+    if submitted.replayed {
+        headers.insert("idempotent-replayed", HeaderValue::from_static("true"));
+    }
+    let body = Created {
+        id: submitted.sweep_id,
+        count: submitted.job_ids.len(),
+        jobs: submitted.job_ids,
+    };
+    Ok((StatusCode::CREATED, headers, Json(body)))
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Page {
+    pub limit: Option<i64>,
+    pub before: Option<i64>,
+}
+
+#[derive(Serialize)]
+pub struct SweepPage {
+    pub sweeps: Vec<SweepView>,
+    /// Pass as `before` for the next (older) page; null on the last one.
+    pub next_before: Option<i64>,
+}
+
+pub async fn list(
+    State(state): State<AppState>,
+    page: Result<Query<Page>, axum::extract::rejection::QueryRejection>,
+) -> Result<Json<SweepPage>, ApiError> {
+    let Query(page) = page.map_err(|e| ApiError::unprocessable("bad_query", e.body_text()))?;
+    let limit = page.limit.unwrap_or(20);
+    if !(1..=100).contains(&limit) {
+        return Err(ApiError::unprocessable("bad_query", format!("limit = {limit} is outside [1, 100]"))
+            .with_field("limit"));
+    }
+    let rows = store::sweeps(&state.db, limit, page.before).await?;
+    let now = now_secs();
+    let mut sweeps = Vec::with_capacity(rows.len());
+    for s in &rows {
+        let jobs = store::sweep_jobs(&state.db, s.id).await?;
+        let mut view = sweep_view(s, &jobs, now, state.settings.cores);
+        view.jobs.clear();
+        sweeps.push(view);
+    }
+    let next_before = (rows.len() as i64 == limit).then(|| rows.last().map(|s| s.id)).flatten();
+    Ok(Json(SweepPage { sweeps, next_before }))
+}
+
+pub async fn show(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<SweepView>, ApiError> {
+    let id = parse_id("sweep", &id)?;
+    let s = store::sweep(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
+    let jobs = store::sweep_jobs(&state.db, id).await?;
+    Ok(Json(sweep_view(&s, &jobs, now_secs(), state.settings.cores)))
+}
+
+pub async fn jobs(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Vec<JobView>>, ApiError> {
+    let id = parse_id("sweep", &id)?;
+    store::sweep(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
+    let now = now_secs();
+    let jobs = store::sweep_jobs(&state.db, id).await?;
+    Ok(Json(jobs.iter().map(|j| job_view(j, now)).collect()))
+}
+
+#[derive(Serialize)]
+pub struct Cancelled {
+    pub id: i64,
+    /// Jobs this request cancelled (queued or running until now).
+    pub cancelled: u64,
+}
+
+pub async fn cancel(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Cancelled>, ApiError> {
+    let id = parse_id("sweep", &id)?;
+    let n = store::cancel_sweep(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
+    tracing::info!(sweep = id, cancelled = n, "sweep cancelled");
+    Ok(Json(Cancelled { id, cancelled: n }))
+}

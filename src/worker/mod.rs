@@ -1,0 +1,116 @@
+//! The local worker pool: `cores` slots, each running one job at a time
+//! with one solver thread, so the solves never keep more than `cores` CPU
+//! cores busy (the async runtime's own threads only wait on I/O). Solves
+//! run on tokio's blocking pool (`spawn_blocking`), never on the async
+//! worker threads. The pool talks to the queue only through [`JobQueue`].
+//!
+//! Why one solver thread per job and `cores` jobs at once, rather than one
+//! job on `cores` threads: a sweep has many independent jobs, and the
+//! solver's parallel assembly and factorization scale well below linearly
+//! on coarse meshes, so jobs in parallel give the most jobs per hour.
+
+mod job;
+
+use crate::queue::JobQueue;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::{watch, Notify, Semaphore};
+use tokio::task::JoinSet;
+
+/// How the pool works.
+#[derive(Clone, Debug)]
+pub struct PoolSettings {
+    /// Jobs at once (each on one solver thread); 0 = claim nothing.
+    pub cores: usize,
+    /// Where result files go (`<job id>.h5`).
+    pub results_dir: PathBuf,
+    /// Progress (or a heartbeat) goes to the queue this often.
+    pub progress_interval: Duration,
+    /// Idle slots look for work this often (and at once on a submission).
+    pub poll_interval: Duration,
+    /// Displacement field stored every this many increments.
+    pub frame_stride: usize,
+    /// This process's worker name, `local:<pid>:<start ms>`.
+    pub worker: String,
+}
+
+/// Signals from the server: stop claiming (SIGTERM), and stop running
+/// solves and give their jobs back (the grace period ran out).
+#[derive(Clone, Debug)]
+pub struct Shutdown {
+    pub stop_claiming: watch::Receiver<bool>,
+    pub abort_running: watch::Receiver<bool>,
+}
+
+/// Shared state of the pool, for metrics and for waking it.
+#[derive(Debug, Default)]
+pub struct PoolHandle {
+    pub busy: AtomicUsize,
+    pub wake: Notify,
+}
+
+impl PoolHandle {
+    pub fn busy(&self) -> usize {
+        self.busy.load(Ordering::Relaxed)
+    }
+}
+
+/// Resolves once `rx` holds true (or its sender is gone).
+pub(crate) async fn stopped(rx: &mut watch::Receiver<bool>) {
+    // A dropped sender means the server is gone: treat as stop.
+    let _ = rx.wait_for(|&v| v).await;
+}
+
+/// Runs the pool until `shutdown.stop_claiming`; then waits for its jobs
+/// (which finish, or are given back once `abort_running` is set).
+pub async fn run_pool<Q: JobQueue>(
+    queue: Q,
+    settings: PoolSettings,
+    handle: Arc<PoolHandle>,
+    shutdown: Shutdown,
+) {
+    let slots = Arc::new(Semaphore::new(settings.cores));
+    let mut stop = shutdown.stop_claiming.clone();
+    let mut jobs = JoinSet::new();
+    loop {
+        while jobs.try_join_next().is_some() {}
+        let permit = tokio::select! {
+            p = slots.clone().acquire_owned() => p.expect("the semaphore is never closed"),
+            () = stopped(&mut stop) => break,
+        };
+        match queue.claim(&settings.worker).await {
+            Ok(Some(claimed)) => {
+                tracing::info!(job = claimed.lease.job_id, attempt = claimed.lease.attempt, "claimed");
+                let (q, s, h, abort) = (
+                    queue.clone(),
+                    settings.clone(),
+                    handle.clone(),
+                    shutdown.abort_running.clone(),
+                );
+                jobs.spawn(async move {
+                    h.busy.fetch_add(1, Ordering::Relaxed);
+                    job::run_job(q, claimed, &s, abort).await;
+                    h.busy.fetch_sub(1, Ordering::Relaxed);
+                    drop(permit);
+                });
+            }
+            Ok(None) => {
+                drop(permit);
+                tokio::select! {
+                    () = handle.wake.notified() => {}
+                    () = tokio::time::sleep(settings.poll_interval) => {}
+                    () = stopped(&mut stop) => break,
+                }
+            }
+            Err(e) => {
+                drop(permit);
+                tracing::error!("claiming a job: {e}");
+                tokio::time::sleep(settings.poll_interval).await;
+            }
+        }
+    }
+    tracing::info!(running = jobs.len(), "pool stopped claiming");
+    while jobs.join_next().await.is_some() {}
+}
