@@ -1,0 +1,174 @@
+//! `spawn_app`: the real `spp serve` as a child process on port 0 with a
+//! fresh data directory, and small HTTP helpers.
+
+use serde_json::{json, Value};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+pub struct TestApp {
+    pub base: String,
+    pub client: reqwest::Client,
+    pub child: Child,
+    pub data_dir: PathBuf,
+}
+
+/// A fresh directory; keep the guard alive for the test's length.
+pub fn temp_dir() -> tempfile::TempDir {
+    tempfile::Builder::new().prefix("spp-api-").tempdir().unwrap()
+}
+
+/// Starts `spp serve` with a fresh data directory under `root`.
+pub async fn spawn_app(root: &Path, cores: usize) -> TestApp {
+    spawn_app_in(&root.join("data"), cores, &[]).await
+}
+
+/// Starts `spp serve --data-dir dir --cores cores extra...` on port 0; its
+/// log goes to `<dir>.log` (appended, across restarts).
+pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(dir.with_extension("log"))
+        .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spp"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--cores", &cores.to_string()])
+        .arg("--data-dir")
+        .arg(dir)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(log)
+        .spawn()
+        .expect("starting spp serve");
+    let stdout = child.stdout.take().unwrap();
+    let line = tokio::task::spawn_blocking(move || {
+        let mut line = String::new();
+        BufReader::new(stdout).read_line(&mut line).unwrap();
+        line
+    })
+    .await
+    .unwrap();
+    let base = line
+        .trim()
+        .strip_prefix("spp serve: listening on ")
+        .unwrap_or_else(|| panic!("unexpected first line {line:?}; see {}", dir.with_extension("log").display()))
+        .to_string();
+    TestApp {
+        base,
+        client: reqwest::Client::new(),
+        child,
+        data_dir: dir.to_path_buf(),
+    }
+}
+
+impl Drop for TestApp {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A coarse, short job: mesh 1 mm, one increment of 0.02 mm.
+pub fn tiny() -> Value {
+    json!({"mesh_size": 1.0, "u_max": 0.02})
+}
+
+impl TestApp {
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    pub async fn get(&self, path: &str) -> reqwest::Response {
+        self.client.get(self.url(path)).send().await.unwrap()
+    }
+
+    pub async fn get_json(&self, path: &str) -> Value {
+        let r = self.get(path).await;
+        assert!(r.status().is_success(), "GET {path}: {}", r.status());
+        r.json().await.unwrap()
+    }
+
+    pub async fn post_sweep(&self, body: &Value) -> reqwest::Response {
+        self.client
+            .post(self.url("/v1/sweeps"))
+            .json(body)
+            .send()
+            .await
+            .unwrap()
+    }
+
+    /// Submits and returns (sweep id, job ids), asserting 201.
+    pub async fn submit(&self, body: &Value) -> (i64, Vec<i64>) {
+        let r = self.post_sweep(body).await;
+        let status = r.status();
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(status, 201, "{v}");
+        let jobs = v["jobs"].as_array().unwrap().iter().map(|j| j.as_i64().unwrap()).collect();
+        (v["id"].as_i64().unwrap(), jobs)
+    }
+
+    /// Polls the sweep until every job is finished, or panics at `timeout`.
+    pub async fn wait_done(&self, sweep: i64, timeout: Duration) -> Value {
+        let start = Instant::now();
+        loop {
+            let v = self.get_json(&format!("/v1/sweeps/{sweep}")).await;
+            if v["done"] == json!(true) {
+                return v;
+            }
+            assert!(start.elapsed() < timeout, "sweep {sweep} not done after {timeout:?}: {v}");
+            tokio::time::sleep(Duration::from_millis(250)).await;
+        }
+    }
+
+    /// Polls until `pred` holds for the sweep view, or panics at `timeout`.
+    pub async fn wait_for(&self, sweep: i64, timeout: Duration, pred: impl Fn(&Value) -> bool) -> Value {
+        let start = Instant::now();
+        loop {
+            let v = self.get_json(&format!("/v1/sweeps/{sweep}")).await;
+            if pred(&v) {
+                return v;
+            }
+            assert!(start.elapsed() < timeout, "condition not met after {timeout:?}: {v}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    pub fn results_dir(&self) -> PathBuf {
+        self.data_dir.join("results")
+    }
+}
+
+/// File names in `dir`, sorted.
+pub fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|rd| rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// utime + stime of process `pid` in seconds (its own threads, from
+/// /proc/<pid>/stat fields 14 and 15, in clock ticks).
+pub fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The command name (field 2) may hold spaces; fields after its ')'.
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
+    ticks / clock_ticks_per_second()
+}
+
+fn clock_ticks_per_second() -> f64 {
+    Command::new("getconf")
+        .arg("CLK_TCK")
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(100.0)
+}

@@ -1,0 +1,10 @@
+//! Integration tests of `spp serve`: each test starts the real binary on
+//! port 0 with a fresh data directory (see [`helpers::spawn_app`]) and
+//! talks HTTP to it. Jobs use the coarse mesh (`mesh_size` 1 mm) and a
+//! short driver travel so a solve takes seconds.
+
+mod crash;
+mod helpers;
+mod jobs;
+mod queue;
+mod submit;
