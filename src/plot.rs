@@ -57,7 +57,10 @@ fn range<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     if !lo.is_finite() {
         (0.0, 1.0)
     } else if hi - lo < 1e-300 {
-        (lo - 0.5 * lo.abs().max(1e-12), hi + 0.5 * hi.abs().max(1e-12))
+        (
+            lo - 0.5 * lo.abs().max(1e-12),
+            hi + 0.5 * hi.abs().max(1e-12),
+        )
     } else {
         (lo, hi)
     }
@@ -132,7 +135,13 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>
         let mut pen_down = false;
         for (&x, &y) in c.x.iter().zip(c.y) {
             if x.is_finite() && y.is_finite() {
-                let _ = write!(d, "{}{:.1},{:.1} ", if pen_down { "L" } else { "M" }, sx(x), sy(y));
+                let _ = write!(
+                    d,
+                    "{}{:.1},{:.1} ",
+                    if pen_down { "L" } else { "M" },
+                    sx(x),
+                    sy(y)
+                );
                 pen_down = true;
             } else {
                 pen_down = false;
@@ -188,13 +197,18 @@ mod tests {
     fn nan_breaks_the_curve_and_labels_are_escaped() {
         let x = [0.0, 1.0, 2.0, 3.0];
         let y = [0.0, f64::NAN, 1.0, 2.0];
-        let svg = line_plot("a < b", "u (mm)", "F (N)", &[Series {
-            label: "H_c = 2.8 & l_x = 1".into(),
-            x: &x,
-            y: &y,
-            color: PALETTE[0],
-            dashed: false,
-        }]);
+        let svg = line_plot(
+            "a < b",
+            "u (mm)",
+            "F (N)",
+            &[Series {
+                label: "H_c = 2.8 & l_x = 1".into(),
+                x: &x,
+                y: &y,
+                color: PALETTE[0],
+                dashed: false,
+            }],
+        );
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
         assert!(svg.contains("a &lt; b") && svg.contains("&amp; l_x"));
         assert_eq!(svg.matches(" M").count() + svg.matches("\"M").count(), 2);

@@ -40,7 +40,10 @@ pub async fn open_database(settings: &Settings) -> anyhow::Result<SqlitePool> {
         .connect_with(options)
         .await
         .with_context(|| format!("opening {}", settings.database_path().display()))?;
-    sqlx::migrate!().run(&db).await.context("applying migrations")?;
+    sqlx::migrate!()
+        .run(&db)
+        .await
+        .context("applying migrations")?;
     Ok(db)
 }
 
@@ -74,7 +77,10 @@ impl Application {
         })?;
         let removed = remove_partials(&settings.results_dir())?;
         if removed > 0 {
-            tracing::info!(removed, "removed partial result files of an earlier process");
+            tracing::info!(
+                removed,
+                "removed partial result files of an earlier process"
+            );
         }
         let db = open_database(&settings).await?;
         let start_ms = SystemTime::now()
@@ -83,7 +89,12 @@ impl Application {
         let worker = format!("local:{}:{start_ms}", std::process::id());
         let queue = SqliteQueue::new(db.clone());
         for r in queue.reap(settings.lease_timeout, true, &worker).await? {
-            tracing::warn!(job = r.job_id, attempts = r.attempts, to = r.to.as_str(), "orphaned job of an earlier process");
+            tracing::warn!(
+                job = r.job_id,
+                attempts = r.attempts,
+                to = r.to.as_str(),
+                "orphaned job of an earlier process"
+            );
         }
         let listener = TcpListener::bind(settings.bind)
             .await
@@ -148,9 +159,15 @@ impl Application {
                 .await
         });
         shutdown.await;
-        tracing::info!("shutting down: no new claims; running jobs get {:?}", settings.shutdown_grace);
+        tracing::info!(
+            "shutting down: no new claims; running jobs get {:?}",
+            settings.shutdown_grace
+        );
         let _ = stop_tx.send(true);
-        if tokio::time::timeout(settings.shutdown_grace, &mut pool).await.is_err() {
+        if tokio::time::timeout(settings.shutdown_grace, &mut pool)
+            .await
+            .is_err()
+        {
             tracing::info!("grace period over: stopping running jobs and queueing them again");
             let _ = abort_tx.send(true);
             let _ = pool.await;
@@ -179,7 +196,12 @@ async fn reap_periodically(
         match queue.reap(settings.lease_timeout, false, &worker).await {
             Ok(reaped) => {
                 for r in reaped {
-                    tracing::warn!(job = r.job_id, worker = r.worker, to = r.to.as_str(), "orphaned job");
+                    tracing::warn!(
+                        job = r.job_id,
+                        worker = r.worker,
+                        to = r.to.as_str(),
+                        "orphaned job"
+                    );
                 }
             }
             Err(e) => tracing::error!("reaper: {e}"),

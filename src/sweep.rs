@@ -141,7 +141,10 @@ impl SweepSpec {
         }
         let lengths: BTreeMap<String, usize> =
             self.zip.iter().map(|(k, l)| (k.clone(), l.len())).collect();
-        if lengths.values().any(|&n| Some(&n) != lengths.values().next()) {
+        if lengths
+            .values()
+            .any(|&n| Some(&n) != lengths.values().next())
+        {
             return Err(SpecError::ZipLengths { lengths });
         }
         for (i, case) in self.cases.iter().enumerate() {
@@ -246,17 +249,20 @@ fn parse_job(
                 .collect());
         }
     };
-    params.validate().map(|()| params.clone()).map_err(|errors| {
-        errors
-            .into_iter()
-            .map(|e| ParamError {
-                job: index,
-                field: e.field.into(),
-                value: job.get(e.field).cloned().unwrap_or(Value::Null),
-                allowed: e.allowed,
-            })
-            .collect()
-    })
+    params
+        .validate()
+        .map(|()| params.clone())
+        .map_err(|errors| {
+            errors
+                .into_iter()
+                .map(|e| ParamError {
+                    job: index,
+                    field: e.field.into(),
+                    value: job.get(e.field).cloned().unwrap_or(Value::Null),
+                    allowed: e.allowed,
+                })
+                .collect()
+        })
 }
 
 #[cfg(test)]
@@ -297,7 +303,11 @@ mod tests {
         assert_eq!(errors.len(), 1, "{errors:?}");
         assert_eq!(errors[0].field, "hc");
         assert_eq!(errors[0].value, json!(9.0));
-        assert!(errors[0].allowed.contains("(0, 4.8]"), "{}", errors[0].allowed);
+        assert!(
+            errors[0].allowed.contains("(0, 4.8]"),
+            "{}",
+            errors[0].allowed
+        );
     }
 
     #[test]
@@ -314,18 +324,38 @@ mod tests {
     #[test]
     fn shape_errors() {
         let e = |v| spec(v).expand(10).unwrap_err();
-        assert!(matches!(e(json!({"name": "t", "base": {"hcc": 1}})), SpecError::UnknownField { field, .. } if field == "hcc"));
-        assert!(matches!(e(json!({"name": "t", "grid": {"hc": []}})), SpecError::EmptyList { .. }));
-        assert!(matches!(e(json!({"name": "t", "zip": {"hc": [1, 2], "lx": [1]}})), SpecError::ZipLengths { .. }));
-        assert!(matches!(e(json!({"name": "t", "zip": {"hc": [1]}, "grid": {"hc": [1]}})), SpecError::Overlap { .. }));
-        assert!(matches!(e(json!({"name": "t", "grid": {"hc": [1]}, "cases": [{"hc": 2}]})), SpecError::Overlap { .. }));
-        assert!(matches!(e(json!({"name": "t", "grid": {"hc": [1, 2, 3, 4], "lx": [1, 0.5, 0.25]}})), SpecError::TooMany { count: 12, max: 10 }));
+        assert!(
+            matches!(e(json!({"name": "t", "base": {"hcc": 1}})), SpecError::UnknownField { field, .. } if field == "hcc")
+        );
+        assert!(matches!(
+            e(json!({"name": "t", "grid": {"hc": []}})),
+            SpecError::EmptyList { .. }
+        ));
+        assert!(matches!(
+            e(json!({"name": "t", "zip": {"hc": [1, 2], "lx": [1]}})),
+            SpecError::ZipLengths { .. }
+        ));
+        assert!(matches!(
+            e(json!({"name": "t", "zip": {"hc": [1]}, "grid": {"hc": [1]}})),
+            SpecError::Overlap { .. }
+        ));
+        assert!(matches!(
+            e(json!({"name": "t", "grid": {"hc": [1]}, "cases": [{"hc": 2}]})),
+            SpecError::Overlap { .. }
+        ));
+        assert!(matches!(
+            e(json!({"name": "t", "grid": {"hc": [1, 2, 3, 4], "lx": [1, 0.5, 0.25]}})),
+            SpecError::TooMany { count: 12, max: 10 }
+        ));
     }
 
     #[test]
     fn content_hash_follows_the_parameters() {
         let a = JobParams::default();
-        let b = JobParams { hc: 1.8, ..a.clone() };
+        let b = JobParams {
+            hc: 1.8,
+            ..a.clone()
+        };
         assert_eq!(content_hash(&a), content_hash(&a.clone()));
         assert_ne!(content_hash(&a), content_hash(&b));
         assert_eq!(content_hash(&a).len(), 64);

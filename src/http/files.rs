@@ -23,7 +23,10 @@ use tokio_util::io::ReaderStream;
 fn result_path(state: &AppState, job: &JobRow) -> Result<PathBuf, ApiError> {
     let why = match job.state() {
         JobState::Succeeded => None,
-        JobState::Queued => Some(format!("job {} is queued; its result exists once it has succeeded", job.id)),
+        JobState::Queued => Some(format!(
+            "job {} is queued; its result exists once it has succeeded",
+            job.id
+        )),
         JobState::Running => Some(format!(
             "job {} is running (u = {:.3} of {:.3} mm); its result exists once it has succeeded",
             job.id, job.u, job.u_max
@@ -38,15 +41,17 @@ fn result_path(state: &AppState, job: &JobRow) -> Result<PathBuf, ApiError> {
     if let Some(message) = why {
         return Err(ApiError::conflict("result_not_ready", message));
     }
-    let file = job
-        .result_file
-        .as_deref()
-        .ok_or_else(|| ApiError::internal(format!("job {} succeeded without a result file", job.id)))?;
+    let file = job.result_file.as_deref().ok_or_else(|| {
+        ApiError::internal(format!("job {} succeeded without a result file", job.id))
+    })?;
     let path = state.settings.results_dir().join(file);
     if !path.is_file() {
         return Err(ApiError::not_found(
             "result_missing",
-            format!("the result file of job {} is missing from the data directory", job.id),
+            format!(
+                "the result file of job {} is missing from the data directory",
+                job.id
+            ),
         ));
     }
     Ok(path)
@@ -67,7 +72,10 @@ pub async fn job_result(
     let job = find(&state, &id).await?;
     let path = result_path(&state, &job)?;
     let source = job.reused_from.unwrap_or(job.id);
-    let etag = format!("\"{}-{source}\"", &job.content_hash[..16.min(job.content_hash.len())]);
+    let etag = format!(
+        "\"{}-{source}\"",
+        &job.content_hash[..16.min(job.content_hash.len())]
+    );
     if headers
         .get(header::IF_NONE_MATCH)
         .is_some_and(|v| v.as_bytes() == etag.as_bytes())
@@ -75,7 +83,9 @@ pub async fn job_result(
         return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, etag)]).into_response());
     }
     // An open file keeps its content even if a rerun replaces the name.
-    let file = tokio::fs::File::open(&path).await.map_err(ApiError::internal)?;
+    let file = tokio::fs::File::open(&path)
+        .await
+        .map_err(ApiError::internal)?;
     let len = file.metadata().await.map_err(ApiError::internal)?.len();
     let headers = [
         (header::CONTENT_TYPE, "application/x-hdf5".to_string()),
@@ -156,7 +166,12 @@ pub async fn job_plot(
         },
     ];
     let title = format!("job {}: {}", job.id, label(&job.params, &[]));
-    Ok(svg(line_plot(&title, "driver displacement u (mm)", "force (N)", &series)))
+    Ok(svg(line_plot(
+        &title,
+        "driver displacement u (mm)",
+        "force (N)",
+        &series,
+    )))
 }
 
 /// `l_x = 1, H_c = 2.8, mu = 0.4` style label, of `only` fields if given.
@@ -171,7 +186,10 @@ fn label(params_json: &str, only: &[String]) -> String {
     fields
         .iter()
         .map(|k| {
-            let shown = names.iter().find(|(n, _)| n == k).map_or(k.as_str(), |(_, s)| s);
+            let shown = names
+                .iter()
+                .find(|(n, _)| n == k)
+                .map_or(k.as_str(), |(_, s)| s);
             format!("{shown} = {}", v.get(k).unwrap_or(&Value::Null))
         })
         .collect::<Vec<_>>()
@@ -194,7 +212,10 @@ fn varying(jobs: &[JobRow]) -> Vec<String> {
         .collect()
 }
 
-async fn finished_jobs(state: &AppState, raw: &str) -> Result<(store::SweepRow, Vec<(JobRow, PathBuf)>), ApiError> {
+async fn finished_jobs(
+    state: &AppState,
+    raw: &str,
+) -> Result<(store::SweepRow, Vec<(JobRow, PathBuf)>), ApiError> {
     let id = parse_id("sweep", raw)?;
     let sweep = store::sweep(&state.db, id)
         .await?
@@ -239,7 +260,12 @@ pub async fn sweep_plot(
         })
         .collect();
     let title = format!("sweep {} ({}): shear force", sweep.id, sweep.name);
-    Ok(svg(line_plot(&title, "driver displacement u (mm)", "shear force F_s (N)", &series)))
+    Ok(svg(line_plot(
+        &title,
+        "driver displacement u (mm)",
+        "shear force F_s (N)",
+        &series,
+    )))
 }
 
 pub async fn sweep_results(
@@ -270,7 +296,9 @@ pub async fn sweep_results(
             })
             .collect();
         let written = write_sweep_bundle(&tmp, sweep.id, &name, &jobs);
-        let bytes = written.map_err(anyhow::Error::from).and_then(|()| Ok(std::fs::read(&tmp)?));
+        let bytes = written
+            .map_err(anyhow::Error::from)
+            .and_then(|()| Ok(std::fs::read(&tmp)?));
         let _ = std::fs::remove_file(&tmp);
         bytes
     })

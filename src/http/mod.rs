@@ -78,7 +78,9 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs/{id}/result.h5", get(files::job_result))
         .route("/v1/jobs/{id}/history.csv", get(files::job_history))
         .route("/v1/jobs/{id}/plot.svg", get(files::job_plot))
-        .fallback(|| async { ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json") })
+        .fallback(|| async {
+            ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
+        })
         .layer(DefaultBodyLimit::max(limit))
         .with_state(state)
 }

@@ -91,12 +91,19 @@ pub async fn create(
     )
     .await?;
     if !submitted.replayed {
-        tracing::info!(sweep = submitted.sweep_id, jobs = submitted.job_ids.len(), "sweep submitted");
+        tracing::info!(
+            sweep = submitted.sweep_id,
+            jobs = submitted.job_ids.len(),
+            "sweep submitted"
+        );
         state.pool.wake.notify_one();
     }
     let mut headers = HeaderMap::new();
     let location = format!("/v1/sweeps/{}", submitted.sweep_id);
-    headers.insert("location", HeaderValue::from_str(&location).map_err(ApiError::internal)?);
+    headers.insert(
+        "location",
+        HeaderValue::from_str(&location).map_err(ApiError::internal)?,
+    );
     if submitted.replayed {
         headers.insert("idempotent-replayed", HeaderValue::from_static("true"));
     }
@@ -129,8 +136,11 @@ pub async fn list(
     let Query(page) = page.map_err(|e| ApiError::unprocessable("bad_query", e.body_text()))?;
     let limit = page.limit.unwrap_or(20);
     if !(1..=100).contains(&limit) {
-        return Err(ApiError::unprocessable("bad_query", format!("limit = {limit} is outside [1, 100]"))
-            .with_field("limit"));
+        return Err(ApiError::unprocessable(
+            "bad_query",
+            format!("limit = {limit} is outside [1, 100]"),
+        )
+        .with_field("limit"));
     }
     let rows = store::sweeps(&state.db, limit, page.before).await?;
     let now = now_secs();
@@ -141,8 +151,13 @@ pub async fn list(
         view.jobs.clear();
         sweeps.push(view);
     }
-    let next_before = (rows.len() as i64 == limit).then(|| rows.last().map(|s| s.id)).flatten();
-    Ok(Json(SweepPage { sweeps, next_before }))
+    let next_before = (rows.len() as i64 == limit)
+        .then(|| rows.last().map(|s| s.id))
+        .flatten();
+    Ok(Json(SweepPage {
+        sweeps,
+        next_before,
+    }))
 }
 
 pub async fn show(
@@ -154,7 +169,12 @@ pub async fn show(
         .await?
         .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
     let jobs = store::sweep_jobs(&state.db, id).await?;
-    Ok(Json(sweep_view(&s, &jobs, now_secs(), state.settings.cores)))
+    Ok(Json(sweep_view(
+        &s,
+        &jobs,
+        now_secs(),
+        state.settings.cores,
+    )))
 }
 
 pub async fn jobs(

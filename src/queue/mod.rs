@@ -85,8 +85,10 @@ pub trait JobQueue: Clone + Send + Sync + 'static {
         worker: &str,
     ) -> impl Future<Output = Result<Option<ClaimedJob>, QueueError>> + Send;
     /// The worker is alive and still on the job.
-    fn heartbeat(&self, lease: &Lease)
-        -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
+    fn heartbeat(
+        &self,
+        lease: &Lease,
+    ) -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
     /// Progress; also a heartbeat.
     fn report_progress(
         &self,
@@ -107,6 +109,8 @@ pub trait JobQueue: Clone + Send + Sync + 'static {
     ) -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
     /// The worker gives the job back unfinished (shutdown); it is queued
     /// again and the attempt does not count.
-    fn release(&self, lease: &Lease)
-        -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
+    fn release(
+        &self,
+        lease: &Lease,
+    ) -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
 }

@@ -128,17 +128,18 @@ impl JobQueue for SqliteQueue {
             };
             // Content-hash reuse: a twin may have succeeded while this one
             // waited (twins are never claimed while one of them runs).
-            let reused = self.leased(include_str!("sql/reuse_claimed.sql"), &lease).await?;
+            let reused = self
+                .leased(include_str!("sql/reuse_claimed.sql"), &lease)
+                .await?;
             if reused == LeaseStatus::Held {
                 continue;
             }
             let json: String = row.try_get("params")?;
-            let params = serde_json::from_str::<JobParams>(&json).map_err(|source| {
-                QueueError::Params {
+            let params =
+                serde_json::from_str::<JobParams>(&json).map_err(|source| QueueError::Params {
                     job_id: lease.job_id,
                     source,
-                }
-            })?;
+                })?;
             return Ok(Some(ClaimedJob {
                 sweep_id: row.try_get("sweep_id")?,
                 u_max: row.try_get("u_max")?,

@@ -137,11 +137,20 @@ mod tests {
 
     #[test]
     fn only_queued_jobs_are_claimed_and_only_running_ones_finish() {
-        assert_eq!(transition(JobState::Queued, Event::Claim), Ok(JobState::Running));
+        assert_eq!(
+            transition(JobState::Queued, Event::Claim),
+            Ok(JobState::Running)
+        );
         assert!(transition(JobState::Running, Event::Claim).is_err());
         assert!(transition(JobState::Queued, Event::Fail).is_err());
         assert!(transition(JobState::Queued, Event::Release).is_err());
-        assert_eq!(transition(JobState::Running, Event::Release), Ok(JobState::Queued));
-        assert_eq!(transition(JobState::Running, Event::Cancel), Ok(JobState::Cancelled));
+        assert_eq!(
+            transition(JobState::Running, Event::Release),
+            Ok(JobState::Queued)
+        );
+        assert_eq!(
+            transition(JobState::Running, Event::Cancel),
+            Ok(JobState::Cancelled)
+        );
     }
 }

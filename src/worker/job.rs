@@ -66,7 +66,10 @@ pub(super) async fn run_job<Q: JobQueue>(
             };
             run_simulation(&params, Some(output), 1, |rec| {
                 increment += 1;
-                progress_tx.send_replace(Progress { increment, u: rec.u });
+                progress_tx.send_replace(Progress {
+                    increment,
+                    u: rec.u,
+                });
                 if cancel.load(Ordering::Relaxed) {
                     Control::Cancel
                 } else {

@@ -82,7 +82,11 @@ pub async fn run_pool<Q: JobQueue>(
         };
         match queue.claim(&settings.worker).await {
             Ok(Some(claimed)) => {
-                tracing::info!(job = claimed.lease.job_id, attempt = claimed.lease.attempt, "claimed");
+                tracing::info!(
+                    job = claimed.lease.job_id,
+                    attempt = claimed.lease.attempt,
+                    "claimed"
+                );
                 let (q, s, h, abort) = (
                     queue.clone(),
                     settings.clone(),

@@ -16,13 +16,19 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
     let (sweep, jobs) = app
         .submit(&json!({"name": "crash", "base": {"mesh_size": 1.0, "u_max": 0.15}, "grid": {"hc": [1.8, 2.8, 3.8]}}))
         .await;
-    app.wait_for(sweep, Duration::from_secs(60), |v| v["counts"]["running"] == 3).await;
+    app.wait_for(sweep, Duration::from_secs(60), |v| {
+        v["counts"]["running"] == 3
+    })
+    .await;
     tokio::time::sleep(Duration::from_secs(2)).await;
     app.child.kill().unwrap(); // SIGKILL
     app.child.wait().unwrap();
     let left: Vec<String> = files_in(&dir.join("results"));
     println!("killed while 3 jobs ran; left behind: {left:?}");
-    assert!(left.iter().all(|f| f.ends_with(".partial")), "a final file before completion: {left:?}");
+    assert!(
+        left.iter().all(|f| f.ends_with(".partial")),
+        "a final file before completion: {left:?}"
+    );
     drop(app);
 
     let app = spawn_app_in(&dir, 2, &[]).await;
@@ -53,19 +59,33 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
         assert!(start.elapsed() < Duration::from_secs(200), "{v}");
         tokio::time::sleep(Duration::from_millis(300)).await;
     }
-    println!("after restart all 3 succeeded in {:.1} s", start.elapsed().as_secs_f64());
+    println!(
+        "after restart all 3 succeeded in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
     for id in &jobs {
         let job = app.get_json(&format!("/v1/jobs/{id}")).await;
         assert_eq!(job["state"], "succeeded");
-        assert_eq!(job["attempts"], 2, "claimed once before the kill, once after: {job}");
+        assert_eq!(
+            job["attempts"], 2,
+            "claimed once before the kill, once after: {job}"
+        );
         assert!(job["reused_from"].is_null());
     }
     let expected: Vec<String> = jobs.iter().map(|id| format!("{id}.h5")).collect();
-    assert_eq!(files_in(&dir.join("results")), expected, "one file per job, no partial file");
+    assert_eq!(
+        files_in(&dir.join("results")),
+        expected,
+        "one file per job, no partial file"
+    );
     let list = app.get_json("/v1/sweeps").await;
     assert_eq!(list["sweeps"].as_array().unwrap().len(), 1);
     let metrics = app.get("/metrics").await.text().await.unwrap();
-    assert!(metrics.contains("spp_jobs_succeeded 3\n") && metrics.contains("spp_solve_seconds_count 3\n"), "{metrics}");
+    assert!(
+        metrics.contains("spp_jobs_succeeded 3\n")
+            && metrics.contains("spp_solve_seconds_count 3\n"),
+        "{metrics}"
+    );
 }
 
 #[tokio::test]
@@ -76,7 +96,10 @@ async fn sigterm_puts_the_running_job_back_in_the_queue() {
     let (sweep, jobs) = app
         .submit(&json!({"name": "term", "base": {"mesh_size": 1.0, "u_max": 0.15}, "cases": [{"hc": 2.8}]}))
         .await;
-    app.wait_for(sweep, Duration::from_secs(60), |v| v["counts"]["running"] == 1).await;
+    app.wait_for(sweep, Duration::from_secs(60), |v| {
+        v["counts"]["running"] == 1
+    })
+    .await;
     let t = Instant::now();
     let status = std::process::Command::new("kill")
         .args(["-TERM", &app.pid().to_string()])
@@ -96,5 +119,8 @@ async fn sigterm_puts_the_running_job_back_in_the_queue() {
     let app = spawn_app_in(&dir, 0, &[]).await;
     let job: Value = app.get_json(&format!("/v1/jobs/{}", jobs[0])).await;
     assert_eq!(job["state"], "queued", "{job}");
-    assert_eq!(job["attempts"], 0, "a released attempt does not count: {job}");
+    assert_eq!(
+        job["attempts"], 0,
+        "a released attempt does not count: {job}"
+    );
 }

@@ -16,7 +16,10 @@ pub struct TestApp {
 
 /// A fresh directory; keep the guard alive for the test's length.
 pub fn temp_dir() -> tempfile::TempDir {
-    tempfile::Builder::new().prefix("spp-api-").tempdir().unwrap()
+    tempfile::Builder::new()
+        .prefix("spp-api-")
+        .tempdir()
+        .unwrap()
 }
 
 /// Starts `spp serve` with a fresh data directory under `root`.
@@ -33,7 +36,13 @@ pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
         .open(dir.with_extension("log"))
         .unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_spp"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--cores", &cores.to_string()])
+        .args([
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--cores",
+            &cores.to_string(),
+        ])
         .arg("--data-dir")
         .arg(dir)
         .args(extra)
@@ -52,7 +61,12 @@ pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
     let base = line
         .trim()
         .strip_prefix("spp serve: listening on ")
-        .unwrap_or_else(|| panic!("unexpected first line {line:?}; see {}", dir.with_extension("log").display()))
+        .unwrap_or_else(|| {
+            panic!(
+                "unexpected first line {line:?}; see {}",
+                dir.with_extension("log").display()
+            )
+        })
         .to_string();
     TestApp {
         base,
@@ -108,7 +122,12 @@ impl TestApp {
         let status = r.status();
         let v: Value = r.json().await.unwrap();
         assert_eq!(status, 201, "{v}");
-        let jobs = v["jobs"].as_array().unwrap().iter().map(|j| j.as_i64().unwrap()).collect();
+        let jobs = v["jobs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_i64().unwrap())
+            .collect();
         (v["id"].as_i64().unwrap(), jobs)
     }
 
@@ -120,20 +139,31 @@ impl TestApp {
             if v["done"] == json!(true) {
                 return v;
             }
-            assert!(start.elapsed() < timeout, "sweep {sweep} not done after {timeout:?}: {v}");
+            assert!(
+                start.elapsed() < timeout,
+                "sweep {sweep} not done after {timeout:?}: {v}"
+            );
             tokio::time::sleep(Duration::from_millis(250)).await;
         }
     }
 
     /// Polls until `pred` holds for the sweep view, or panics at `timeout`.
-    pub async fn wait_for(&self, sweep: i64, timeout: Duration, pred: impl Fn(&Value) -> bool) -> Value {
+    pub async fn wait_for(
+        &self,
+        sweep: i64,
+        timeout: Duration,
+        pred: impl Fn(&Value) -> bool,
+    ) -> Value {
         let start = Instant::now();
         loop {
             let v = self.get_json(&format!("/v1/sweeps/{sweep}")).await;
             if pred(&v) {
                 return v;
             }
-            assert!(start.elapsed() < timeout, "condition not met after {timeout:?}: {v}");
+            assert!(
+                start.elapsed() < timeout,
+                "condition not met after {timeout:?}: {v}"
+            );
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
@@ -146,7 +176,10 @@ impl TestApp {
 /// File names in `dir`, sorted.
 pub fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
-        .map(|rd| rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect())
+        .map(|rd| {
+            rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
         .unwrap_or_default();
     names.sort();
     names

@@ -11,7 +11,9 @@ async fn submit_poll_download_and_open_the_hdf5() {
     let root = temp_dir();
     let app = spawn_app(root.path(), 2).await;
     let (sweep, jobs) = app
-        .submit(&json!({"name": "one", "base": tiny(), "zip": {"hc": [2.8, 1.8], "mu": [0.4, 0.5]}}))
+        .submit(
+            &json!({"name": "one", "base": tiny(), "zip": {"hc": [2.8, 1.8], "mu": [0.4, 0.5]}}),
+        )
         .await;
     assert_eq!(jobs.len(), 2);
     // Until it has succeeded a job has no result: 409 with a sentence.
@@ -20,11 +22,20 @@ async fn submit_poll_download_and_open_the_hdf5() {
         assert_eq!(r.status(), 409);
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["code"], "result_not_ready");
-        assert!(v["message"].as_str().unwrap().contains(&format!("job {}", jobs[0])), "{v}");
+        assert!(
+            v["message"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("job {}", jobs[0])),
+            "{v}"
+        );
     }
     let start = Instant::now();
     let done = app.wait_done(sweep, Duration::from_secs(120)).await;
-    println!("2 tiny jobs on 2 cores: {:.1} s", start.elapsed().as_secs_f64());
+    println!(
+        "2 tiny jobs on 2 cores: {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
     assert_eq!(done["counts"]["succeeded"], 2, "{done}");
     assert_eq!(done["progress"], 1.0);
     let job = app.get_json(&format!("/v1/jobs/{}", jobs[1])).await;
@@ -32,14 +43,23 @@ async fn submit_poll_download_and_open_the_hdf5() {
     assert_eq!(job["attempts"], 1);
     assert_eq!(job["params"]["hc"], 1.8);
     assert_eq!(job["params"]["mu"], 0.5);
-    assert!(job["timings"]["solve_seconds"].as_f64().unwrap() > 0.0, "{job}");
+    assert!(
+        job["timings"]["solve_seconds"].as_f64().unwrap() > 0.0,
+        "{job}"
+    );
     assert_eq!(job["progress"]["u"], 0.02);
 
     let r = app.get(&format!("/v1/jobs/{}/result.h5", jobs[0])).await;
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["content-type"], "application/x-hdf5");
-    let disposition = r.headers()["content-disposition"].to_str().unwrap().to_string();
-    assert!(disposition.contains(&format!("spp-job-{}.h5", jobs[0])), "{disposition}");
+    let disposition = r.headers()["content-disposition"]
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        disposition.contains(&format!("spp-job-{}.h5", jobs[0])),
+        "{disposition}"
+    );
     let etag = r.headers()["etag"].to_str().unwrap().to_string();
     let bytes = r.bytes().await.unwrap();
     let path = root.path().join("download.h5");
@@ -56,12 +76,30 @@ async fn submit_poll_download_and_open_the_hdf5() {
         .unwrap();
     assert_eq!(r.status(), 304);
 
-    let csv = app.get(&format!("/v1/jobs/{}/history.csv", jobs[0])).await.text().await.unwrap();
+    let csv = app
+        .get(&format!("/v1/jobs/{}/history.csv", jobs[0]))
+        .await
+        .text()
+        .await
+        .unwrap();
     assert!(csv.starts_with("time (s),u (mm),"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + history.n_increments());
-    let svg = app.get(&format!("/v1/jobs/{}/plot.svg", jobs[0])).await.text().await.unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("shear force"), "{svg}");
-    let svg = app.get(&format!("/v1/sweeps/{sweep}/plot.svg")).await.text().await.unwrap();
+    let svg = app
+        .get(&format!("/v1/jobs/{}/plot.svg", jobs[0]))
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("shear force"),
+        "{svg}"
+    );
+    let svg = app
+        .get(&format!("/v1/sweeps/{sweep}/plot.svg"))
+        .await
+        .text()
+        .await
+        .unwrap();
     assert!(svg.contains(&format!("job {}", jobs[1])), "{svg}");
 
     // The sweep file: one group per job, with its parameters.
@@ -78,12 +116,17 @@ async fn submit_poll_download_and_open_the_hdf5() {
     }
 
     // Content-hash reuse: the same parameters again are not solved again.
-    let (sweep2, again) = app.submit(&json!({"name": "again", "base": tiny(), "cases": [{"hc": 2.8, "mu": 0.4}]})).await;
+    let (sweep2, again) = app
+        .submit(&json!({"name": "again", "base": tiny(), "cases": [{"hc": 2.8, "mu": 0.4}]}))
+        .await;
     let job = app.get_json(&format!("/v1/jobs/{}", again[0])).await;
     assert_eq!(job["state"], "succeeded", "{job}");
     assert_eq!(job["reused_from"], jobs[0]);
     assert_eq!(job["attempts"], 0);
-    assert_eq!(app.get_json(&format!("/v1/sweeps/{sweep2}")).await["done"], true);
+    assert_eq!(
+        app.get_json(&format!("/v1/sweeps/{sweep2}")).await["done"],
+        true
+    );
     let r = app.get(&format!("/v1/jobs/{}/result.h5", again[0])).await;
     assert_eq!(r.status(), 200);
     assert_eq!(r.bytes().await.unwrap(), bytes);
@@ -91,7 +134,10 @@ async fn submit_poll_download_and_open_the_hdf5() {
     assert!(metrics.contains("spp_solve_seconds_count 2\n"), "{metrics}");
     assert!(metrics.contains("spp_jobs_succeeded 3\n"), "{metrics}");
     assert!(metrics.contains("spp_queue_depth 0\n"), "{metrics}");
-    assert_eq!(files_in(&app.results_dir()), [format!("{}.h5", jobs[0]), format!("{}.h5", jobs[1])]);
+    assert_eq!(
+        files_in(&app.results_dir()),
+        [format!("{}.h5", jobs[0]), format!("{}.h5", jobs[1])]
+    );
 }
 
 #[tokio::test]
@@ -101,8 +147,16 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
     let (sweep, jobs) = app
         .submit(&json!({"name": "long", "base": {"mesh_size": 1.0, "u_max": 1.0}, "grid": {"hc": [1.8, 2.8, 3.8]}}))
         .await;
-    app.wait_for(sweep, Duration::from_secs(60), |v| v["counts"]["running"] == 1).await;
-    let r = app.client.post(app.url(&format!("/v1/sweeps/{sweep}/cancel"))).send().await.unwrap();
+    app.wait_for(sweep, Duration::from_secs(60), |v| {
+        v["counts"]["running"] == 1
+    })
+    .await;
+    let r = app
+        .client
+        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 200);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["cancelled"], 3, "{v}");
@@ -116,20 +170,43 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
         if health["busy"] == 0 {
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "the cancelled solve still runs");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the cancelled solve still runs"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    println!("cancelled solve stopped after {:.1} s", start.elapsed().as_secs_f64());
+    println!(
+        "cancelled solve stopped after {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
     for id in &jobs {
         let job = app.get_json(&format!("/v1/jobs/{id}")).await;
         assert_eq!(job["state"], "cancelled");
         let r = app.get(&format!("/v1/jobs/{id}/result.h5")).await;
         assert_eq!(r.status(), 409);
     }
-    assert!(files_in(&app.results_dir()).is_empty(), "{:?}", files_in(&app.results_dir()));
+    assert!(
+        files_in(&app.results_dir()).is_empty(),
+        "{:?}",
+        files_in(&app.results_dir())
+    );
     // Cancelling again changes nothing; an unknown sweep is 404.
-    let v: Value = app.client.post(app.url(&format!("/v1/sweeps/{sweep}/cancel"))).send().await.unwrap().json().await.unwrap();
+    let v: Value = app
+        .client
+        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     assert_eq!(v["cancelled"], 0);
-    let r = app.client.post(app.url("/v1/sweeps/999/cancel")).send().await.unwrap();
+    let r = app
+        .client
+        .post(app.url("/v1/sweeps/999/cancel"))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 404);
 }

@@ -26,9 +26,18 @@ async fn two_hundred_jobs_submitted_at_once_are_all_accounted_for() {
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["count"], 10);
         sweeps.insert(v["id"].as_i64().unwrap());
-        ids.extend(v["jobs"].as_array().unwrap().iter().map(|j| j.as_i64().unwrap()));
+        ids.extend(
+            v["jobs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|j| j.as_i64().unwrap()),
+        );
     }
-    println!("20 concurrent sweeps of 10 jobs stored in {:.2} s", start.elapsed().as_secs_f64());
+    println!(
+        "20 concurrent sweeps of 10 jobs stored in {:.2} s",
+        start.elapsed().as_secs_f64()
+    );
     assert_eq!((sweeps.len(), ids.len()), (20, 200));
     let mut seen = 0;
     let mut before: Option<i64> = None;
@@ -59,13 +68,17 @@ async fn two_hundred_jobs_submitted_at_once_are_all_accounted_for() {
     assert!(metrics.contains("spp_jobs_running 0\n"), "{metrics}");
     // And one sweep of 200 jobs in one request.
     let grid = json!({"hc": (1..=20).map(|k| 0.2 * k as f64).collect::<Vec<_>>(), "lx": (1..=10).map(|k| 0.1 * k as f64).collect::<Vec<_>>()});
-    let (_, jobs) = app.submit(&json!({"name": "big", "base": tiny(), "grid": grid})).await;
+    let (_, jobs) = app
+        .submit(&json!({"name": "big", "base": tiny(), "grid": grid}))
+        .await;
     assert_eq!(jobs.len(), 200);
     let metrics = app.get("/metrics").await.text().await.unwrap();
     assert!(metrics.contains("spp_queue_depth 400\n"), "{metrics}");
 }
 
-async fn futures_join(reqs: Vec<impl std::future::Future<Output = reqwest::Response> + Send + 'static>) -> Vec<reqwest::Response> {
+async fn futures_join(
+    reqs: Vec<impl std::future::Future<Output = reqwest::Response> + Send + 'static>,
+) -> Vec<reqwest::Response> {
     let handles: Vec<_> = reqs.into_iter().map(tokio::spawn).collect();
     let mut out = Vec::new();
     for h in handles {
@@ -101,5 +114,8 @@ async fn six_jobs_on_two_cores_use_at_most_two_cores() {
     println!("6 jobs, --cores 2: cpu {cpu:.1} s over wall {wall:.1} s = {ratio:.2} cores; at most {most_running} running");
     assert!(most_running <= 2, "{most_running} jobs ran at once");
     assert!(ratio <= 2.1, "the server kept {ratio:.2} cores busy");
-    assert!(cpu > 1.0, "the solves ran in the server process (cpu {cpu:.2} s)");
+    assert!(
+        cpu > 1.0,
+        "the solves ran in the server process (cpu {cpu:.2} s)"
+    );
 }

@@ -15,15 +15,23 @@ async fn out_of_range_fields_get_422_with_field_value_and_range() {
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["code"], "invalid_params", "{v}");
     let errors = v["errors"].as_array().unwrap();
-    let hc = errors.iter().find(|e| e["field"] == "hc").expect("hc named");
+    let hc = errors
+        .iter()
+        .find(|e| e["field"] == "hc")
+        .expect("hc named");
     assert_eq!(hc["value"], json!(9.0));
     assert!(hc["allowed"].as_str().unwrap().contains("(0, 4.8]"), "{hc}");
-    let lx = errors.iter().find(|e| e["field"] == "lx").expect("lx named");
+    let lx = errors
+        .iter()
+        .find(|e| e["field"] == "lx")
+        .expect("lx named");
     assert_eq!(lx["value"], json!(0.0));
     assert!(lx["allowed"].as_str().unwrap().contains("(0, 1]"), "{lx}");
     assert!(v["message"].as_str().unwrap().contains("hc = 9"), "{v}");
     // A wrong type names the field too.
-    let r = app.post_sweep(&json!({"name": "t", "base": {"mesh_size": "fine"}})).await;
+    let r = app
+        .post_sweep(&json!({"name": "t", "base": {"mesh_size": "fine"}}))
+        .await;
     assert_eq!(r.status(), 422);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["errors"][0]["field"], "mesh_size", "{v}");
@@ -38,9 +46,18 @@ async fn unknown_fields_are_rejected_by_name() {
     let app = spawn_app(root.path(), 0).await;
     for (body, field) in [
         (json!({"name": "t", "gird": {"hc": [1.0]}}), "gird"),
-        (json!({"name": "t", "base": {"height_of_contact": 2.8}}), "height_of_contact"),
-        (json!({"name": "t", "grid": {"friction": [0.4]}}), "friction"),
-        (json!({"name": "t", "cases": [{"hc": 1.0}, {"Hc": 2.0}]}), "Hc"),
+        (
+            json!({"name": "t", "base": {"height_of_contact": 2.8}}),
+            "height_of_contact",
+        ),
+        (
+            json!({"name": "t", "grid": {"friction": [0.4]}}),
+            "friction",
+        ),
+        (
+            json!({"name": "t", "cases": [{"hc": 1.0}, {"Hc": 2.0}]}),
+            "Hc",
+        ),
     ] {
         let r = app.post_sweep(&body).await;
         assert_eq!(r.status(), 422, "{body}");
@@ -63,7 +80,9 @@ async fn oversized_bodies_and_sweeps_get_413() {
     // 40 x 30 = 1200 jobs > 1000.
     let hc: Vec<f64> = (1..=40).map(|i| 0.1 * i as f64).collect();
     let mu: Vec<f64> = (0..30).map(|i| 0.02 * i as f64).collect();
-    let r = app.post_sweep(&json!({"name": "huge", "grid": {"hc": hc, "mu": mu}})).await;
+    let r = app
+        .post_sweep(&json!({"name": "huge", "grid": {"hc": hc, "mu": mu}}))
+        .await;
     assert_eq!(r.status(), 413);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["code"], "sweep_too_large", "{v}");
@@ -76,7 +95,11 @@ async fn an_idempotency_key_returns_the_same_sweep() {
     let app = spawn_app(root.path(), 0).await;
     let body = json!({"name": "once", "base": tiny(), "grid": {"hc": [1.8, 2.8]}});
     let post = |body: Value, key: &'static str| {
-        let req = app.client.post(app.url("/v1/sweeps")).header("Idempotency-Key", key).json(&body);
+        let req = app
+            .client
+            .post(app.url("/v1/sweeps"))
+            .header("Idempotency-Key", key)
+            .json(&body);
         async move { req.send().await.unwrap() }
     };
     let first = post(body.clone(), "k-1").await;
@@ -106,7 +129,10 @@ async fn the_openapi_document_covers_every_route() {
     let doc = app.get_json("/v1/openapi.json").await;
     assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
     for (method, path) in spp::http::ROUTES {
-        assert!(doc["paths"][path][method].is_object(), "{method} {path} missing");
+        assert!(
+            doc["paths"][path][method].is_object(),
+            "{method} {path} missing"
+        );
     }
     let health = app.get_json("/v1/health").await;
     assert_eq!(health["status"], "ok");
