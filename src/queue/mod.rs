@@ -12,6 +12,8 @@
 pub mod sqlite;
 pub mod state;
 pub mod store;
+#[cfg(test)]
+mod tests;
 
 use crate::params::JobParams;
 use std::future::Future;
