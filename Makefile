@@ -4,9 +4,10 @@
 setup:
 	@scripts/setup.sh
 
-# Main job on embedded defaults.
+# Main job on embedded defaults: the sweep service (./spp-data, 127.0.0.1:8080,
+# 2 cores); see README.md for a curl walk-through. Stop it with ctrl-c.
 run: setup
-	cargo run --release -- mesh --lx 1 --hc 2.8 --mesh-size 0.3 --out mesh.vtu
+	cargo run --release -- serve
 
 # The whole test suite (what CI runs through .ci/run).
 test: setup lint
@@ -20,3 +21,4 @@ lint:
 # Benchmarks of BENCHMARKS.md (release build, not part of the tests).
 bench: setup
 	bench/newton.sh
+	bench/service.sh

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what a fresh machine of this kind lacks to build and test spp:
 # Debian packages (pkg-config; HDF5 1.10 headers and tools for the result
-# files). Idempotent and quick when everything is present; called by every
-# Makefile target, so nobody runs it by hand.
+# files; curl for the README walk-through). Idempotent and quick when
+# everything is present; called by every Makefile target, so nobody runs it
+# by hand.
 set -euo pipefail
 
-packages=(pkg-config libhdf5-dev hdf5-tools)
+packages=(pkg-config libhdf5-dev hdf5-tools curl)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

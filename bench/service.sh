@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Jobs per hour of the coarse SPP case (mesh_size 1 mm, u_max 0.5 mm; six
+# configurations) through `spp serve --cores 2`, against the same jobs run
+# back to back with `spp simulate --threads 1`, two at a time (the same
+# CPU budget and the same policy: one solver thread per job). Prints both
+# rates and the service's overhead. Usage: bench/service.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q
+bin=./target/release/spp
+work=$(mktemp -d)
+trap 'kill "$server" 2>/dev/null || true; rm -rf "$work"' EXIT
+configs=("1 4.8" "1 3.8" "1 2.8" "1 1.8" "1 0.8" "0.5 2.8")
+n=${#configs[@]}
+
+t0=$(date +%s.%N)
+printf '%s\n' "${configs[@]}" | xargs -P 2 -L 1 sh -c \
+  "$bin simulate --lx \$0 --hc \$1 --mesh-size 1.0 --u-max 0.5 --threads 1 --out $work/\$0-\$1.h5 > /dev/null 2>&1"
+t1=$(date +%s.%N)
+direct=$(awk "BEGIN {print $t1 - $t0}")
+
+$bin serve --data-dir "$work/data" --bind 127.0.0.1:0 --cores 2 > "$work/serve.out" 2> "$work/serve.log" &
+server=$!
+until grep -q listening "$work/serve.out" 2>/dev/null; do sleep 0.1; done
+url=$(sed -n 's/.*listening on //p' "$work/serve.out")
+cases=$(printf '%s\n' "${configs[@]}" | awk '{printf "%s{\"lx\": %s, \"hc\": %s}", (NR > 1 ? "," : ""), $1, $2}')
+t0=$(date +%s.%N)
+curl -sf -X POST "$url/v1/sweeps" -d "{\"name\": \"bench\", \"base\": {\"mesh_size\": 1.0, \"u_max\": 0.5}, \"cases\": [$cases]}" > /dev/null
+until curl -sf "$url/v1/sweeps/1" | grep -q '"done":true'; do sleep 0.2; done
+t1=$(date +%s.%N)
+service=$(awk "BEGIN {print $t1 - $t0}")
+curl -sf "$url/v1/sweeps/1" | grep -q "\"succeeded\":$n" || { echo "not all jobs succeeded" >&2; exit 1; }
+
+printf 'jobs: %d (mesh_size 1.0, u_max 0.5), 2 cores\n' "$n"
+awk -v n="$n" -v d="$direct" -v s="$service" 'BEGIN {
+  printf "spp simulate, 2 at a time: %6.1f s  %7.1f jobs/h\n", d, 3600 * n / d
+  printf "spp serve --cores 2:       %6.1f s  %7.1f jobs/h\n", s, 3600 * n / s
+  printf "service overhead: %+.1f %%\n", 100 * (s - d) / d
+}'
