@@ -21,8 +21,10 @@ pub struct JobParams {
     pub shear_modulus: f64,
     /// K / G.
     pub bulk_ratio: f64,
-    /// Element size s (mm).
+    /// Element size s (mm) in and near the pillars.
     pub mesh_size: f64,
+    /// Largest substrate element, reached at the block edges (mm).
+    pub substrate_element: f64,
     /// Pillar height L (mm).
     pub pillar_height: f64,
     /// Driver travel (mm); None = automatic (the run stops after separation).
@@ -48,6 +50,7 @@ impl Default for JobParams {
             shear_modulus: 0.65,
             bulk_ratio: 100.0,
             mesh_size: 0.5,
+            substrate_element: 1.0,
             pillar_height: 4.8,
             u_max: None,
             speed: 0.2,
@@ -98,6 +101,7 @@ impl JobParams {
             check("shear_modulus", self.shear_modulus, self.shear_modulus > 0.0 && self.shear_modulus <= 1e3, "(0, 1000] MPa"),
             check("bulk_ratio", self.bulk_ratio, (2.0..=1e4).contains(&self.bulk_ratio), "[2, 10000]"),
             check("mesh_size", self.mesh_size, (0.1..=1.0).contains(&self.mesh_size), "[0.1, 1] mm"),
+            check("substrate_element", self.substrate_element, (self.mesh_size..=3.0).contains(&self.substrate_element), "[mesh_size, 3] mm"),
             check("u_max", self.u_max.unwrap_or(1.0), self.u_max.is_none_or(|u| u > 0.0 && u <= 50.0), "(0, 50] mm or null (automatic)"),
             check("speed", self.speed, self.speed > 0.0 && self.speed <= 100.0, "(0, 100] mm/s"),
             check("adhesion_work", self.adhesion_work.unwrap_or(0.0), self.adhesion_work.is_none_or(|w| (0.0..=10.0).contains(&w)), "[0, 10] J/m^2 or null"),
@@ -119,6 +123,7 @@ impl JobParams {
                 lateral_overlap: self.lx,
                 height_of_contact: self.hc,
                 mesh_size: self.mesh_size,
+                max_substrate_element: self.substrate_element,
                 pillar_height: self.pillar_height,
                 ..SppGeometry::default()
             },

@@ -21,6 +21,9 @@ pub struct GeometryArgs {
     /// Pillar radius R (mm).
     #[arg(long, default_value_t = 1.5)]
     pub radius: f64,
+    /// Largest substrate element, reached at the block edges (mm).
+    #[arg(long, default_value_t = 1.0)]
+    pub substrate_element: f64,
 }
 
 impl GeometryArgs {
@@ -31,6 +34,7 @@ impl GeometryArgs {
             height_of_contact: self.hc,
             lateral_overlap: self.lx,
             mesh_size: self.mesh_size,
+            max_substrate_element: self.substrate_element,
             ..SppGeometry::default()
         }
     }

@@ -29,6 +29,9 @@ pub struct SimulateArgs {
     /// Element size s in and near the pillars (mm).
     #[arg(long, default_value_t = 0.5)]
     pub mesh_size: f64,
+    /// Largest substrate element, reached at the block edges (mm).
+    #[arg(long, default_value_t = 1.0)]
+    pub substrate_element: f64,
     /// Pillar height L (mm).
     #[arg(long, default_value_t = 4.8)]
     pub pillar_height: f64,
@@ -70,6 +73,7 @@ impl SimulateArgs {
             shear_modulus: self.shear_modulus,
             bulk_ratio: self.bulk_ratio,
             mesh_size: self.mesh_size,
+            substrate_element: self.substrate_element,
             pillar_height: self.pillar_height,
             u_max: self.u_max,
             speed: self.speed,

@@ -127,6 +127,11 @@ pub fn point_contribution(
     let xi = refine_dual(&xm, x_s, proj.xi);
     let x_m = facet_point(&xm, xi[0], xi[1]);
     let (n, _) = facet_normal(&xm, xi[0], xi[1]);
+    // Edge fade: a point that has slid past its facet's edge (beyond the
+    // search's own tolerance) loses its weight smoothly instead of at once,
+    // so contact released over a convex rim is continuous (the rim acts as
+    // rounded over a quarter of a facet); see `edge_fade`.
+    let w = w * edge_fade(xi);
     let d = sub(x_s, x_m);
     let gap = dot(d, n);
 
@@ -181,6 +186,27 @@ pub fn point_contribution(
         }
     }
     out
+}
+
+/// Fade-out band of the edge fade, in natural coordinates beyond [-1, 1].
+pub const EDGE_FADE: (f64, f64) = (0.05, 0.3);
+
+/// C1 weight of a point whose master coordinates lie `outside` = max(|xi| -
+/// 1, |eta| - 1) beyond its facet: 1 up to EDGE_FADE.0 (what the search
+/// accepts), 0 from EDGE_FADE.1, the smoothstep 1 - 3 s^2 + 2 s^3 between.
+pub fn edge_fade(xi: [D; 2]) -> D {
+    let abs = |x: D| if x.v < 0.0 { -x } else { x };
+    let (a, b) = (abs(xi[0]) - 1.0, abs(xi[1]) - 1.0);
+    let outside = if a.v > b.v { a } else { b };
+    let (o0, o1) = EDGE_FADE;
+    if outside.v <= o0 {
+        D::cst(1.0)
+    } else if outside.v >= o1 {
+        D::cst(0.0)
+    } else {
+        let s = (outside - o0) * (1.0 / (o1 - o0));
+        D::cst(1.0) - s * s * 3.0 + s * s * s * 2.0
+    }
 }
 
 #[cfg(test)]

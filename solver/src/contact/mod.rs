@@ -182,17 +182,90 @@ pub fn evaluate(
     params: &ContactParams,
     out: &mut ContactAssembly,
 ) {
-    assert_eq!(states.len(), pair.n_points(), "one state per slave point");
+    let mut assignment = Vec::new();
+    assign(pair, x, params, &mut assignment);
+    evaluate_assigned(pair, x, states, params, &assignment, out);
+}
+
+/// Contact search alone: for each slave point, its master facet (or none)
+/// at positions `x`, with the projection found there.
+pub fn assign(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    params: &ContactParams,
+    out: &mut Vec<Option<(usize, FacetProjection)>>,
+) {
     let grid = MasterGrid::build(&pair.master, x, &params.search);
+    let order = pair.gauss_order;
+    out.resize(pair.n_points(), None);
+    out.par_iter_mut().enumerate().for_each(|(p, res)| {
+        let (f, xi, _) = pair.slave.integration_point(p, order);
+        let xs = pair.slave.facet_coords(f, x);
+        let (n_s, _) = facet_normal(&xs, xi[0], xi[1]);
+        let x_s = facet_point(&xs, xi[0], xi[1]);
+        *res = grid.closest(&pair.master, x, x_s, n_s, &params.search);
+    });
+}
+
+/// Re-expresses each point's anchor and previous contact point on its
+/// assigned facet (projection of their current positions), so that within
+/// the next iterations the whole kernel, anchor included, lives on one facet
+/// and its tangent is exact. Positions are unchanged by this.
+pub fn reexpress_history(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &mut [PointState],
+    assignment: &[Option<(usize, FacetProjection)>],
+) {
+    for (st, a) in states.iter_mut().zip(assignment) {
+        let Some((f, _)) = a else { continue };
+        let f = *f;
+        if let Some(mp) = st.anchor.filter(|mp| mp.facet != f) {
+            st.anchor =
+                on_facet(Some(mp), f, &pair.master, x).map(|xi| MasterPoint { facet: f, xi });
+        }
+        if let Some(mp) = st.previous.filter(|mp| mp.facet != f) {
+            st.previous =
+                on_facet(Some(mp), f, &pair.master, x).map(|xi| MasterPoint { facet: f, xi });
+        }
+    }
+}
+
+/// How far (natural coordinates) a point may slide off its assigned facet
+/// during the iterations of one increment before it is dropped; the next
+/// [`assign`] gives it its new facet.
+pub const ASSIGNED_EDGE_TOLERANCE: f64 = 1.0;
+
+/// Kernels for all slave points against a FIXED master-facet assignment
+/// (from [`assign`]): within an increment the facet of each point stays the
+/// same, so the residual is a smooth function of the positions and Newton
+/// converges; the caller re-assigns after convergence and iterates if the
+/// assignment changed (an active-set loop).
+pub fn evaluate_assigned(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &[PointState],
+    params: &ContactParams,
+    assignment: &[Option<(usize, FacetProjection)>],
+    out: &mut ContactAssembly,
+) {
+    assert_eq!(states.len(), pair.n_points(), "one state per slave point");
+    assert_eq!(
+        assignment.len(),
+        pair.n_points(),
+        "one assignment per slave point"
+    );
     let law = &params.law;
     let order = pair.gauss_order;
     out.points.resize(pair.n_points(), PointResult::default());
     out.points.par_iter_mut().enumerate().for_each(|(p, res)| {
         let (f, xi, _) = pair.slave.integration_point(p, order);
         let xs = pair.slave.facet_coords(f, x);
-        let (n_s, _) = facet_normal(&xs, xi[0], xi[1]);
         let x_s = facet_point(&xs, xi[0], xi[1]);
-        let master = grid.closest(&pair.master, x, x_s, n_s, &params.search);
+        let master = assignment[p].and_then(|(mf, guess)| {
+            let pr = project_on_facet(&pair.master.facet_coords(mf, x), x_s, Some(guess.xi));
+            (pr.converged && pr.outside <= ASSIGNED_EDGE_TOLERANCE).then_some((mf, pr))
+        });
         let mut output = PointOutput {
             slave_point: x_s,
             ..PointOutput::default()

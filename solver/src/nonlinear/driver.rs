@@ -18,6 +18,8 @@ pub struct IncrementSettings {
     pub growth: f64,
     pub cutback: f64,
     pub max_increments: usize,
+    /// Newton solves after the first when the active set changes.
+    pub active_set_passes: usize,
 }
 
 impl Default for IncrementSettings {
@@ -30,6 +32,7 @@ impl Default for IncrementSettings {
             growth: 1.5,
             cutback: 0.25,
             max_increments: 100_000,
+            active_set_passes: 5,
         }
     }
 }
@@ -64,6 +67,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     let mut total = Timings::default();
     let mut trial = vec![0.0; n];
     let mut cutbacks = 0;
+    let mut failures = Vec::new();
     while lambda < 1.0 {
         if reports.len() >= settings.max_increments {
             return Err(SolveError::NoConvergence {
@@ -87,15 +91,37 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     trial[i] += s * (u[i] - up[i]);
                 }
             }
-            let o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
             total += o.timings;
+            // Active-set loop: re-solve while the discrete state changes.
+            let (mut passes, mut pending) = (0, 0);
+            while o.converged {
+                pending = system.update_active_set(target, &trial);
+                if pending == 0 || passes == settings.active_set_passes {
+                    break;
+                }
+                passes += 1;
+                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+                total += again.timings;
+                o.converged = again.converged;
+                o.failure = again.failure;
+                o.iterations += again.iterations;
+                o.residual_history.extend(again.residual_history);
+                o.energy_history.extend(again.energy_history);
+                o.timings += again.timings;
+            }
             if o.converged {
-                outcome = Some(o);
+                outcome = Some((o, passes, pending));
                 break;
             }
+            system.rollback();
+            failures.push(format!(
+                "lambda {target:.9}: {}",
+                o.failure.as_deref().unwrap_or("no convergence")
+            ));
             last_failure = o.failure.unwrap_or_default();
         }
-        let Some(o) = outcome else {
+        let Some((o, active_set_passes, active_set_pending)) = outcome else {
             cutbacks += 1;
             step *= settings.cutback;
             if step < settings.min_step {
@@ -118,6 +144,9 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             residual_history: o.residual_history,
             energy_history: o.energy_history,
             cutbacks,
+            active_set_passes,
+            active_set_pending,
+            failures: std::mem::take(&mut failures),
             timings: o.timings,
         };
         cutbacks = 0;

@@ -56,6 +56,16 @@ pub trait IncrementalSystem {
         0.0
     }
 
+    /// Called when Newton converged at (lambda, u): update discrete choices
+    /// such as the contact active set. Returns how many changed in a way
+    /// that needs the increment solved again (0: accept).
+    fn update_active_set(&mut self, _lambda: f64, _u: &[f64]) -> usize {
+        0
+    }
+
+    /// Called when an increment attempt is abandoned (before a cutback).
+    fn rollback(&mut self) {}
+
     /// Called once an increment converged at (lambda, u): update history.
     fn commit(&mut self, _lambda: f64, _u: &[f64]) {}
 }
@@ -101,6 +111,13 @@ pub struct IncrementReport {
     pub energy_history: Vec<f64>,
     /// Failed attempts (cutbacks) before this increment converged.
     pub cutbacks: usize,
+    /// Active-set passes (Newton solves after the first) of this increment.
+    pub active_set_passes: usize,
+    /// Points whose active-set change was still pending when the passes ran
+    /// out (0 when the active set converged).
+    pub active_set_pending: usize,
+    /// Why each failed attempt before this increment failed.
+    pub failures: Vec<String>,
     pub timings: Timings,
 }
 

@@ -5,18 +5,27 @@
 //! only when a new coupling appears).
 
 use crate::assembly::DofMap;
+use crate::contact::projection::FacetProjection;
 use crate::contact::{
-    commit, evaluate, resultants, update_multipliers, ContactAssembly, ContactPair, ContactParams,
-    ContactResultants, PointState,
+    assign, commit, evaluate_assigned, reexpress_history, resultants, update_multipliers,
+    ContactAssembly, ContactPair, ContactParams, ContactResultants, PointState,
 };
 use crate::linalg::{CscMatrix, CscPattern};
 use std::sync::Arc;
 
-/// One pair, its history and its last evaluation.
+/// Master facet (and projection found by the search) of each slave point.
+type Assignment = Vec<Option<(usize, FacetProjection)>>;
+
+/// One pair, its history, its master-facet assignment and its last
+/// evaluation.
 pub struct PairState {
     pub pair: ContactPair,
     pub states: Vec<PointState>,
     pub assembly: ContactAssembly,
+    /// Facet of each slave point, fixed during the iterations of an
+    /// increment (see [`ContactSet::update_active_set`]).
+    assignment: Assignment,
+    committed_assignment: Assignment,
 }
 
 /// All contact pairs of a problem.
@@ -40,6 +49,8 @@ impl ContactSet {
                 states: pair.initial_states(),
                 pair,
                 assembly: ContactAssembly::default(),
+                assignment: Vec::new(),
+                committed_assignment: Vec::new(),
             })
             .collect();
         ContactSet {
@@ -55,7 +66,18 @@ impl ContactSet {
     /// residuals to `f_int` (full length, internal-force convention).
     pub fn add_forces(&mut self, x: &[[f64; 3]], f_int: &mut [f64]) {
         for ps in &mut self.pairs {
-            evaluate(&ps.pair, x, &ps.states, &self.params, &mut ps.assembly);
+            if ps.assignment.is_empty() {
+                assign(&ps.pair, x, &self.params, &mut ps.assignment);
+                reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
+            }
+            evaluate_assigned(
+                &ps.pair,
+                x,
+                &ps.states,
+                &self.params,
+                &ps.assignment,
+                &mut ps.assembly,
+            );
             for c in &ps.assembly.contributions {
                 for (a, &n) in c.nodes.iter().enumerate() {
                     for i in 0..3 {
@@ -162,11 +184,49 @@ impl ContactSet {
         }
     }
 
+    /// The active-set step after Newton converged at positions `x`: search
+    /// again and adopt the new master facets. Returns the number of points
+    /// whose change matters (they carried load before, or penetrate on
+    /// their new facet); if nonzero, the increment must be solved again.
+    pub fn update_active_set(&mut self, x: &[[f64; 3]]) -> usize {
+        let mut changed = 0;
+        let mut fresh = Vec::new();
+        for ps in &mut self.pairs {
+            assign(&ps.pair, x, &self.params, &mut fresh);
+            for (p, (old, new)) in ps.assignment.iter().zip(&fresh).enumerate() {
+                if old.map(|a| a.0) == new.map(|a| a.0) {
+                    continue;
+                }
+                let was_active = ps
+                    .assembly
+                    .points
+                    .get(p)
+                    .is_some_and(|r| r.output.pressure > 0.0);
+                let penetrates = new.is_some_and(|(_, pr)| pr.gap < 0.0);
+                if was_active || penetrates {
+                    changed += 1;
+                }
+            }
+            std::mem::swap(&mut ps.assignment, &mut fresh);
+            reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
+        }
+        changed
+    }
+
     /// After a converged increment: move the anchors (from the last
-    /// evaluation, which was at the converged state).
+    /// evaluation, which was at the converged state) and keep the facet
+    /// assignment for the next increment.
     pub fn commit(&mut self, x: &[[f64; 3]]) {
         for ps in &mut self.pairs {
             commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
+            ps.committed_assignment.clone_from(&ps.assignment);
+        }
+    }
+
+    /// A failed increment attempt: back to the committed facet assignment.
+    pub fn rollback(&mut self) {
+        for ps in &mut self.pairs {
+            ps.assignment.clone_from(&ps.committed_assignment);
         }
     }
 

@@ -301,6 +301,22 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
         self.round_off
     }
 
+    fn update_active_set(&mut self, lambda: f64, u: &[f64]) -> usize {
+        if self.contact.is_none() {
+            return 0;
+        }
+        let mut full = vec![0.0; self.mesh.n_dofs()];
+        self.full_displacement(lambda, u, &mut full);
+        let x = current_positions(&self.mesh, &full);
+        self.contact.as_mut().map_or(0, |c| c.update_active_set(&x))
+    }
+
+    fn rollback(&mut self) {
+        if let Some(contact) = &mut self.contact {
+            contact.rollback();
+        }
+    }
+
     fn commit(&mut self, lambda: f64, u: &[f64]) {
         let mut full = vec![0.0; self.mesh.n_dofs()];
         self.full_displacement(lambda, u, &mut full);

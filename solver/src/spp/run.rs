@@ -182,6 +182,7 @@ fn run_in_pool(
         growth: 1.5,
         cutback: 0.25,
         max_increments: 20_000,
+        active_set_passes: 6,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;
