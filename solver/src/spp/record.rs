@@ -53,6 +53,11 @@ pub struct IncrementRecord {
     pub stick_fraction: f64,
     /// Newton iterations of this increment.
     pub newton_iterations: u32,
+    /// Kinetic energy (N mm) at the end of the increment: ~0 while the run is
+    /// quasi-static, large only through a snap.
+    pub kinetic_energy: f64,
+    /// Largest penetration left by the penalty over the contact points (mm).
+    pub max_penetration: f64,
     /// The contact patch of this increment.
     pub patch: Vec<ContactPointRecord>,
 }

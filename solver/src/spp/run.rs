@@ -119,6 +119,8 @@ fn record(
         n_contact: res.active_points as u32,
         stick_fraction: res.stick_fraction(),
         newton_iterations: report.iterations as u32,
+        kinetic_energy: problem.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy),
+        max_penetration: contact.max_penetration(),
         patch,
     }
 }

@@ -1,0 +1,135 @@
+//! The SPP run on a coarse mesh against the paper's qualitative findings
+//! (SPEC section 5) and its trends. One test binary; coarse meshes only
+//! (s = 0.75 mm in the pillars, substrate elements up to 2 mm).
+
+use spp_solver::mesh::SppGeometry;
+use spp_solver::nonlinear::Control;
+use spp_solver::spp::record::{IncrementRecord, PointState};
+use spp_solver::spp::{run_spp, SppParams, SppRun};
+
+/// Kinetic energy (N mm) below which an increment counts as quasi-static:
+/// the driver's own kinetic energy at 0.2 mm/s is ~1e-12 N mm, a snap's ~1.
+const QUASI_STATIC: f64 = 1e-6;
+
+fn coarse(lx: f64, hc: f64, mu: f64, u_max: Option<f64>) -> SppParams {
+    SppParams {
+        geometry: SppGeometry {
+            lateral_overlap: lx,
+            height_of_contact: hc,
+            mesh_size: 0.75,
+            max_substrate_element: 2.0,
+            ..SppGeometry::default()
+        },
+        friction_coefficient: mu,
+        u_max,
+        ..SppParams::default()
+    }
+}
+
+fn run(params: &SppParams) -> SppRun {
+    run_spp(params, |_, _, _| Control::Continue).expect("the run converges")
+}
+
+/// Largest quasi-static shear force and its record index.
+fn peak_shear(records: &[IncrementRecord]) -> (usize, f64) {
+    records
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.kinetic_energy < QUASI_STATIC)
+        .map(|(i, r)| (i, r.shear_force()))
+        .fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a })
+}
+
+/// Mean z of the slip increments of slipping points (top relative to bottom).
+fn mean_slip_z(r: &IncrementRecord) -> Option<f64> {
+    let z: Vec<f64> = r.patch.iter().filter(|p| p.state == PointState::Slip).map(|p| p.slip[2]).collect();
+    (!z.is_empty()).then(|| z.iter().sum::<f64>() / z.len() as f64)
+}
+
+#[test]
+fn spp_run_to_separation_shows_the_papers_features() {
+    let mu = 0.4;
+    let params = coarse(1.0, 2.8, mu, None);
+    let run = run(&params);
+    let r = &run.records;
+    let s = &run.summary;
+    eprintln!(
+        "{} increments, {} Newton iterations, separated {} at u = {:.3} mm, max penetration {:.3e} mm, max kinetic energy {:.3e} N mm",
+        s.increments, s.newton_iterations, s.separated, s.final_u, s.max_penetration, s.max_kinetic_energy
+    );
+    assert!(s.separated, "the run stops by itself after separation");
+
+    // B: an interior maximum of the (quasi-static) shear force, then a drop
+    // below 10% of it as the pillars slip past and separate.
+    let (b, fs_b) = peak_shear(r);
+    assert!(b > 0 && b + 1 < r.len());
+    let later_min = r[b..].iter().map(|x| x.shear_force()).fold(f64::MAX, f64::min);
+    eprintln!("B: F_s = {fs_b:.4} N at u = {:.3} mm; later minimum {later_min:.2e} N", r[b].u);
+    assert!(later_min < 0.1 * fs_b);
+
+    // C: the normal force's maximum before B lies strictly before B, and it
+    // drops between C and B (SPEC 5: F_n peaks between A and B).
+    let (c, fn_c) = r[..b]
+        .iter()
+        .enumerate()
+        .map(|(i, x)| (i, x.normal_force()))
+        .fold((0, f64::MIN), |a, x| if x.1 > a.1 { x } else { a });
+    eprintln!("C: F_n = {fn_c:.4} N at u = {:.3} mm; F_n(B) = {:.4} N", r[c].u, r[b].normal_force());
+    assert!(c < b && r[b].normal_force() < 0.95 * fn_c);
+
+    // First slip phase: from contact onset until points first stick, every
+    // point slips and CS/CN = mu within 2% (SPEC 5). The first contact
+    // increment is skipped: its points have no friction history yet.
+    let onset = r.iter().position(|x| x.n_contact > 0).unwrap();
+    let first_stick = r.iter().position(|x| x.stick_fraction > 0.0).unwrap();
+    assert!(first_stick > onset + 2, "a first slip phase of several increments");
+    for x in &r[onset + 1..first_stick] {
+        let ratio = x.cs_over_cn() / mu;
+        assert!((ratio - 1.0).abs() < 0.02, "u = {:.3}: CS/CN = {:.4} mu", x.u, ratio);
+    }
+    // Before B an interval of stick where CS/CN < 0.95 mu.
+    let sticking: Vec<&IncrementRecord> = r[first_stick..b].iter().filter(|x| x.cs_over_cn() < 0.95 * mu).collect();
+    eprintln!(
+        "first slip phase u in [{:.3}, {:.3}] mm; {} increments before B with CS/CN < 0.95 mu",
+        r[onset].u,
+        r[first_stick].u,
+        sticking.len()
+    );
+    assert!(!sticking.is_empty());
+
+    // The top pillar slips downwards (-z) in the first slip phase and upwards
+    // (+z) in the slip after the stick phase.
+    let early: Vec<f64> = r[onset + 1..first_stick].iter().filter_map(mean_slip_z).collect();
+    let after: Vec<f64> = r[first_stick..].iter().filter(|x| x.stick_fraction == 0.0).filter_map(mean_slip_z).collect();
+    let (e, a) = (early.iter().sum::<f64>() / early.len() as f64, after.iter().sum::<f64>() / after.len() as f64);
+    eprintln!("mean slip z: first slip phase {e:.3e} mm, after the stick phase {a:.3e} mm");
+    assert!(e < 0.0 && a > 0.0);
+}
+
+#[test]
+fn peak_shear_force_grows_with_height_of_contact_and_falls_with_offset() {
+    // Runs stop at u = 9 mm, past the quasi-static peak B of these cases.
+    let peak = |lx: f64, hc: f64| {
+        let run = run(&coarse(lx, hc, 0.4, Some(9.0)));
+        let (i, f) = peak_shear(&run.records);
+        eprintln!("l_x = {lx}, H_c = {hc}: peak F_s = {f:.4} N at u = {:.3} mm", run.records[i].u);
+        assert!(i + 1 < run.records.len(), "the peak is interior (u_max far enough)");
+        f
+    };
+    let (h48, h28, h18) = (peak(1.0, 4.8), peak(1.0, 2.8), peak(1.0, 1.8));
+    assert!(h48 > h28 && h28 > h18, "H_c trend: {h48} > {h28} > {h18}");
+    let (l075, l05) = (peak(0.75, 2.8), peak(0.5, 2.8));
+    assert!(h28 > l075 && l075 > l05, "l_x trend: {h28} > {l075} > {l05}");
+}
+
+#[test]
+fn driving_speed_does_not_change_the_peak() {
+    let peak = |speed: f64| {
+        let params = SppParams { speed, ..coarse(1.0, 2.8, 0.4, Some(8.0)) };
+        peak_shear(&run(&params).records).1
+    };
+    let (fast, slow) = (peak(0.2), peak(0.05));
+    eprintln!("peak F_s at 0.2 mm/s {fast:.6} N, at 0.05 mm/s {slow:.6} N");
+    // Issue 3 acceptance: within 2%.
+    assert!((fast - slow).abs() < 0.02 * fast);
+}
