@@ -269,29 +269,8 @@ impl LinearSolver for SparseLu {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_tridiagonal;
     use super::*;
-
-    /// 1-D Laplacian plus an unsymmetric perturbation when `skew` != 0.
-    fn tridiagonal(n: usize, skew: f64) -> CscMatrix {
-        let cols = (0..n)
-            .map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect())
-            .collect();
-        let pattern = Arc::new(CscPattern::from_columns(cols));
-        let mut m = CscMatrix::zeros(pattern.clone());
-        for c in 0..n {
-            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
-                let r = pattern.row_idx[k];
-                m.values[k] = if r == c {
-                    2.5
-                } else if r < c {
-                    -1.0 + skew
-                } else {
-                    -1.0 - skew
-                };
-            }
-        }
-        m
-    }
 
     fn check(solver: &mut dyn LinearSolver, m: &CscMatrix) {
         let n = m.pattern.n;
@@ -311,7 +290,7 @@ mod tests {
 
     #[test]
     fn ldlt_and_lu_solve_and_reuse_the_symbolic_factorization() {
-        let m = tridiagonal(200, 0.0);
+        let m = test_tridiagonal(200, 0.0, 2.5);
         for threads in [1, 2] {
             let mut ldlt = SparseCholesky::new(threads);
             check(&mut ldlt, &m);
@@ -321,19 +300,19 @@ mod tests {
             check(&mut ldlt, &m2);
         }
         let mut lu = SparseLu::new(1);
-        check(&mut lu, &tridiagonal(200, 0.3));
+        check(&mut lu, &test_tridiagonal(200, 0.3, 2.5));
     }
 
     #[test]
     fn indefinite_symmetric_matrices_fall_back_to_ldlt() {
-        let mut m = tridiagonal(50, 0.0);
+        let mut m = test_tridiagonal(50, 0.0, 2.5);
         // Flip the sign of one diagonal entry far enough to lose definiteness.
         let k = m.pattern.position(10, 10).unwrap();
         m.values[k] = -2.5;
         let mut s = SparseCholesky::new(1);
         check(&mut s, &m);
         assert_eq!(s.indefinite_count, 1);
-        check(&mut s, &tridiagonal(50, 0.0));
+        check(&mut s, &test_tridiagonal(50, 0.0, 2.5));
         assert_eq!(
             s.indefinite_count, 1,
             "an SPD matrix takes the Cholesky path"

@@ -185,40 +185,19 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{SparseCholesky, SparseLu};
+    use super::super::{test_tridiagonal, SparseCholesky, SparseLu};
     use super::*;
-
-    fn matrix(n: usize, skew: f64, diag: f64) -> CscMatrix {
-        let cols = (0..n)
-            .map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect())
-            .collect();
-        let pattern = Arc::new(CscPattern::from_columns(cols));
-        let mut m = CscMatrix::zeros(pattern.clone());
-        for c in 0..n {
-            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
-                let r = pattern.row_idx[k];
-                m.values[k] = if r == c {
-                    diag
-                } else if r < c {
-                    -1.0 + skew
-                } else {
-                    -1.0 - skew
-                };
-            }
-        }
-        m
-    }
 
     #[test]
     fn reuses_one_factorization_over_changing_unsymmetric_matrices() {
         let n = 300;
         let mut s = LaggedKrylov::new(SparseCholesky::new(1), LaggedSettings::default());
-        let base = matrix(n, 0.0, 2.5);
+        let base = test_tridiagonal(n, 0.0, 2.5);
         for (i, skew) in [0.0, 0.1, 0.2, 0.25].iter().enumerate() {
             // Same pattern (same Arc), new values, as in Newton iterations.
             let mut m = base.clone();
             m.values
-                .copy_from_slice(&matrix(n, *skew, 2.5 + 0.05 * i as f64).values);
+                .copy_from_slice(&test_tridiagonal(n, *skew, 2.5 + 0.05 * i as f64).values);
             let x: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).sin()).collect();
             let mut b = vec![0.0; n];
             m.mul_vec(&x, &mut b);
@@ -240,7 +219,7 @@ mod tests {
                 ..Default::default()
             },
         );
-        let m = matrix(n, 0.3, 2.5);
+        let m = test_tridiagonal(n, 0.3, 2.5);
         let mut b = vec![1.0; n];
         lu.factorize(&m).unwrap();
         lu.solve_in_place(&mut b).unwrap();

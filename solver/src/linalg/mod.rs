@@ -87,3 +87,27 @@ pub trait LinearSolver: Send {
     /// Overwrites `rhs` with the solution of A x = rhs.
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError>;
 }
+
+/// A tridiagonal test matrix: `diag` on the diagonal, -1 -/+ `skew` off it
+/// (unsymmetric when `skew` != 0).
+#[cfg(test)]
+pub(crate) fn test_tridiagonal(n: usize, skew: f64, diag: f64) -> CscMatrix {
+    let cols = (0..n)
+        .map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect())
+        .collect();
+    let pattern = Arc::new(CscPattern::from_columns(cols));
+    let mut m = CscMatrix::zeros(pattern.clone());
+    for c in 0..n {
+        for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+            let r = pattern.row_idx[k];
+            m.values[k] = if r == c {
+                diag
+            } else if r < c {
+                -1.0 + skew
+            } else {
+                -1.0 - skew
+            };
+        }
+    }
+    m
+}

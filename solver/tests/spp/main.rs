@@ -42,7 +42,12 @@ fn peak_shear(records: &[IncrementRecord]) -> (usize, f64) {
 
 /// Mean z of the slip increments of slipping points (top relative to bottom).
 fn mean_slip_z(r: &IncrementRecord) -> Option<f64> {
-    let z: Vec<f64> = r.patch.iter().filter(|p| p.state == PointState::Slip).map(|p| p.slip[2]).collect();
+    let z: Vec<f64> = r
+        .patch
+        .iter()
+        .filter(|p| p.state == PointState::Slip)
+        .map(|p| p.slip[2])
+        .collect();
     (!z.is_empty()).then(|| z.iter().sum::<f64>() / z.len() as f64)
 }
 
@@ -63,8 +68,14 @@ fn spp_run_to_separation_shows_the_papers_features() {
     // below 10% of it as the pillars slip past and separate.
     let (b, fs_b) = peak_shear(r);
     assert!(b > 0 && b + 1 < r.len());
-    let later_min = r[b..].iter().map(|x| x.shear_force()).fold(f64::MAX, f64::min);
-    eprintln!("B: F_s = {fs_b:.4} N at u = {:.3} mm; later minimum {later_min:.2e} N", r[b].u);
+    let later_min = r[b..]
+        .iter()
+        .map(|x| x.shear_force())
+        .fold(f64::MAX, f64::min);
+    eprintln!(
+        "B: F_s = {fs_b:.4} N at u = {:.3} mm; later minimum {later_min:.2e} N",
+        r[b].u
+    );
     assert!(later_min < 0.1 * fs_b);
 
     // C: the normal force's maximum before B lies strictly before B, and it
@@ -74,7 +85,11 @@ fn spp_run_to_separation_shows_the_papers_features() {
         .enumerate()
         .map(|(i, x)| (i, x.normal_force()))
         .fold((0, f64::MIN), |a, x| if x.1 > a.1 { x } else { a });
-    eprintln!("C: F_n = {fn_c:.4} N at u = {:.3} mm; F_n(B) = {:.4} N", r[c].u, r[b].normal_force());
+    eprintln!(
+        "C: F_n = {fn_c:.4} N at u = {:.3} mm; F_n(B) = {:.4} N",
+        r[c].u,
+        r[b].normal_force()
+    );
     assert!(c < b && r[b].normal_force() < 0.95 * fn_c);
 
     // First slip phase: from contact onset until points first stick, every
@@ -82,13 +97,24 @@ fn spp_run_to_separation_shows_the_papers_features() {
     // increment is skipped: its points have no friction history yet.
     let onset = r.iter().position(|x| x.n_contact > 0).unwrap();
     let first_stick = r.iter().position(|x| x.stick_fraction > 0.0).unwrap();
-    assert!(first_stick > onset + 2, "a first slip phase of several increments");
+    assert!(
+        first_stick > onset + 2,
+        "a first slip phase of several increments"
+    );
     for x in &r[onset + 1..first_stick] {
         let ratio = x.cs_over_cn() / mu;
-        assert!((ratio - 1.0).abs() < 0.02, "u = {:.3}: CS/CN = {:.4} mu", x.u, ratio);
+        assert!(
+            (ratio - 1.0).abs() < 0.02,
+            "u = {:.3}: CS/CN = {:.4} mu",
+            x.u,
+            ratio
+        );
     }
     // Before B an interval of stick where CS/CN < 0.95 mu.
-    let sticking: Vec<&IncrementRecord> = r[first_stick..b].iter().filter(|x| x.cs_over_cn() < 0.95 * mu).collect();
+    let sticking: Vec<&IncrementRecord> = r[first_stick..b]
+        .iter()
+        .filter(|x| x.cs_over_cn() < 0.95 * mu)
+        .collect();
     eprintln!(
         "first slip phase u in [{:.3}, {:.3}] mm; {} increments before B with CS/CN < 0.95 mu",
         r[onset].u,
@@ -99,9 +125,19 @@ fn spp_run_to_separation_shows_the_papers_features() {
 
     // The top pillar slips downwards (-z) in the first slip phase and upwards
     // (+z) in the slip after the stick phase.
-    let early: Vec<f64> = r[onset + 1..first_stick].iter().filter_map(mean_slip_z).collect();
-    let after: Vec<f64> = r[first_stick..].iter().filter(|x| x.stick_fraction == 0.0).filter_map(mean_slip_z).collect();
-    let (e, a) = (early.iter().sum::<f64>() / early.len() as f64, after.iter().sum::<f64>() / after.len() as f64);
+    let early: Vec<f64> = r[onset + 1..first_stick]
+        .iter()
+        .filter_map(mean_slip_z)
+        .collect();
+    let after: Vec<f64> = r[first_stick..]
+        .iter()
+        .filter(|x| x.stick_fraction == 0.0)
+        .filter_map(mean_slip_z)
+        .collect();
+    let (e, a) = (
+        early.iter().sum::<f64>() / early.len() as f64,
+        after.iter().sum::<f64>() / after.len() as f64,
+    );
     eprintln!("mean slip z: first slip phase {e:.3e} mm, after the stick phase {a:.3e} mm");
     assert!(e < 0.0 && a > 0.0);
 }
@@ -112,20 +148,32 @@ fn peak_shear_force_grows_with_height_of_contact_and_falls_with_offset() {
     let peak = |lx: f64, hc: f64| {
         let run = run(&coarse(lx, hc, 0.4, Some(9.0)));
         let (i, f) = peak_shear(&run.records);
-        eprintln!("l_x = {lx}, H_c = {hc}: peak F_s = {f:.4} N at u = {:.3} mm", run.records[i].u);
-        assert!(i + 1 < run.records.len(), "the peak is interior (u_max far enough)");
+        eprintln!(
+            "l_x = {lx}, H_c = {hc}: peak F_s = {f:.4} N at u = {:.3} mm",
+            run.records[i].u
+        );
+        assert!(
+            i + 1 < run.records.len(),
+            "the peak is interior (u_max far enough)"
+        );
         f
     };
     let (h48, h28, h18) = (peak(1.0, 4.8), peak(1.0, 2.8), peak(1.0, 1.8));
     assert!(h48 > h28 && h28 > h18, "H_c trend: {h48} > {h28} > {h18}");
     let (l075, l05) = (peak(0.75, 2.8), peak(0.5, 2.8));
-    assert!(h28 > l075 && l075 > l05, "l_x trend: {h28} > {l075} > {l05}");
+    assert!(
+        h28 > l075 && l075 > l05,
+        "l_x trend: {h28} > {l075} > {l05}"
+    );
 }
 
 #[test]
 fn driving_speed_does_not_change_the_peak() {
     let peak = |speed: f64| {
-        let params = SppParams { speed, ..coarse(1.0, 2.8, 0.4, Some(8.0)) };
+        let params = SppParams {
+            speed,
+            ..coarse(1.0, 2.8, 0.4, Some(8.0))
+        };
         peak_shear(&run(&params).records).1
     };
     let (fast, slow) = (peak(0.2), peak(0.05));
