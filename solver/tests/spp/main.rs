@@ -30,6 +30,21 @@ fn run(params: &SppParams) -> SppRun {
     run_spp(params, |_, _, _| Control::Continue).expect("the run converges")
 }
 
+/// A run stopped once, in contact, the shear force has fallen 20% below its
+/// maximum so far (well past B, before the slow snap).
+fn run_past_peak(params: &SppParams) -> SppRun {
+    let mut max: f64 = 0.0;
+    run_spp(params, |r, _, _| {
+        max = max.max(r.shear_force());
+        if r.n_contact > 0 && max > 1e-2 && r.shear_force() < 0.8 * max {
+            Control::Finish
+        } else {
+            Control::Continue
+        }
+    })
+    .expect("the run converges")
+}
+
 /// Largest quasi-static shear force and its record index.
 fn peak_shear(records: &[IncrementRecord]) -> (usize, f64) {
     records
@@ -144,9 +159,9 @@ fn spp_run_to_separation_shows_the_papers_features() {
 
 #[test]
 fn peak_shear_force_grows_with_height_of_contact_and_falls_with_offset() {
-    // Runs stop at u = 9 mm, past the quasi-static peak B of these cases.
+    // Runs stop 20% below the peak, well past B.
     let peak = |lx: f64, hc: f64| {
-        let run = run(&coarse(lx, hc, 0.4, Some(9.0)));
+        let run = run_past_peak(&coarse(lx, hc, 0.4, None));
         let (i, f) = peak_shear(&run.records);
         eprintln!(
             "l_x = {lx}, H_c = {hc}: peak F_s = {f:.4} N at u = {:.3} mm",
