@@ -32,7 +32,9 @@ mod weld;
 
 pub use quality::{face_normal_and_area, quality, MeshQuality};
 pub use spp::{spp_mesh, MeshError, SppDiscretisation, SppGeometry};
-pub use verification::{block, crossed_cylinders, cylinder, cylinder_on_block, CylinderSegment};
+pub use verification::{
+    block, crossed_cylinders, cylinder, cylinder_on_block, CylinderSegment, Symmetry,
+};
 pub use weld::count_coincident;
 
 /// Local faces of a hex8, node order counter-clockwise seen from outside, so

@@ -13,10 +13,14 @@
 //!   [-w/2, w/2], and reaches down from the curved surface to the flat base
 //!   z = -d (vertical lines of nodes, so the base is one plane that can be
 //!   clamped or driven rigidly). Body 1 is body 0 turned 90 degrees about z
-//!   (axis along y) and mirrored z -> gap - z, its lowest point at z = gap.
-//!   Sets `contact0`, `contact1` (curved surfaces), `base0`, `base1` (flat
-//!   faces z = -d and z = gap + d). Grading is geometric, finest at the
-//!   contact point.
+//!   (axis along y) and mirrored z -> gap - z: the map (x, y, z) ->
+//!   (y, x, gap - z), its lowest point at z = gap. Sets `contact0`,
+//!   `contact1` (curved surfaces), `base0`, `base1` (flat faces z = -d and
+//!   z = gap + d). Grading is geometric, finest at the contact point.
+//!   [`Symmetry`] keeps half (x >= 0) or a quarter (x >= 0, y >= 0) of both
+//!   bodies; because the map swaps x and y, the kept parts of the two bodies
+//!   face each other, so symmetry rollers on x = 0 (and y = 0) close the
+//!   model.
 
 use super::body::{extrude, face};
 use super::grading::{one_sided_graded, symmetric_graded, uniform};
@@ -118,6 +122,20 @@ pub fn cylinder_on_block(geom: &SppGeometry) -> Result<Mesh, MeshError> {
     spp_body(geom)
 }
 
+/// Which part of the crossed cylinders is meshed (global coordinates).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Symmetry {
+    /// Both segments whole.
+    #[default]
+    Full,
+    /// x >= 0 of both bodies (symmetry plane x = 0: normal load, or a
+    /// tangential load along y).
+    Half,
+    /// x >= 0 and y >= 0 of both bodies (planes x = 0 and y = 0: normal
+    /// load only).
+    Quarter,
+}
+
 /// Shape and divisions of each segment of [`crossed_cylinders`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CylinderSegment {
@@ -128,12 +146,15 @@ pub struct CylinderSegment {
     /// d: depth of the flat base below the contact point (mm);
     /// must exceed the sag R (1 - cos alpha).
     pub depth: f64,
-    /// Elements around (over 2 alpha), along the axis, and through the depth.
+    /// Elements around (over 2 alpha), along the axis (over w), and through
+    /// the depth; a half or quarter model keeps half of the first two.
     pub n_theta: usize,
     pub n_axial: usize,
     pub n_depth: usize,
     /// Size ratio of neighbouring elements, away from the contact point.
     pub grading: f64,
+    /// Part of the pair that is meshed.
+    pub symmetry: Symmetry,
 }
 
 impl Default for CylinderSegment {
@@ -148,16 +169,27 @@ impl Default for CylinderSegment {
             n_axial: 16,
             n_depth: 8,
             grading: 1.15,
+            symmetry: Symmetry::Full,
         }
     }
 }
 
-fn segment(radius: f64, seg: &CylinderSegment) -> Mesh {
+/// Body 0's segment; `half_axial` keeps x >= 0, `half_around` keeps
+/// theta >= 0 (y >= 0).
+fn segment(radius: f64, seg: &CylinderSegment, half_axial: bool, half_around: bool) -> Mesh {
     let (r, a) = (radius, seg.half_angle);
     assert!(r > 0.0 && a > 0.0 && a < std::f64::consts::FRAC_PI_2);
     assert!(seg.depth > r * (1.0 - a.cos()), "depth must exceed the sag");
-    let xs = symmetric_graded(seg.n_axial, seg.grading);
-    let ts = symmetric_graded(seg.n_theta, seg.grading);
+    let fractions = |n: usize, half: bool| {
+        let f = symmetric_graded(n, seg.grading);
+        if half {
+            f.into_iter().filter(|&v| v >= 0.0).collect()
+        } else {
+            f
+        }
+    };
+    let xs = fractions(seg.n_axial, half_axial);
+    let ts = fractions(seg.n_theta, half_around);
     // mu = 0 on the curved surface (finest), 1 on the base; levels base -> surface.
     let mu: Vec<f64> = one_sided_graded(seg.n_depth, seg.grading)
         .into_iter()
@@ -212,9 +244,17 @@ fn segment(radius: f64, seg: &CylinderSegment) -> Mesh {
 /// Two crossed cylinder segments of `radius`, the top one lifted to `gap`
 /// above the bottom one (see the module docs). Node sets as the face sets.
 pub fn crossed_cylinders(radius: f64, gap: f64, seg: &CylinderSegment) -> Mesh {
-    let mut bottom = segment(radius, seg);
-    let mut top = bottom.clone();
-    top.transform(|p| [-p[1], p[0], gap - p[2]], true);
+    // Body 1's template half around becomes its global x >= 0 under the
+    // swap of x and y.
+    let (half_x, half_y) = match seg.symmetry {
+        Symmetry::Full => (false, false),
+        Symmetry::Half => (true, false),
+        Symmetry::Quarter => (true, true),
+    };
+    let mut bottom = segment(radius, seg, half_x, half_y);
+    let mut top = segment(radius, seg, half_y, half_x);
+    // A swap of two axes and a mirror: orientation is preserved.
+    top.transform(|p| [p[1], p[0], gap - p[2]], false);
     top.element_body.iter_mut().for_each(|b| *b = 1);
     top.face_sets = std::mem::take(&mut top.face_sets)
         .into_iter()
@@ -384,5 +424,52 @@ mod tests {
             c[0].abs() < 0.06 && c[1].abs() < 0.06 && c[2] > -0.06,
             "finest at {c:?}"
         );
+    }
+
+    #[test]
+    fn mesh_crossed_cylinders_half_and_quarter_keep_the_facing_parts() {
+        let (r, gap) = (1.5, 0.01);
+        let full = crossed_cylinders(r, gap, &CylinderSegment::default());
+        for (symmetry, parts) in [(Symmetry::Half, 2.0), (Symmetry::Quarter, 4.0)] {
+            let seg = CylinderSegment {
+                symmetry,
+                ..CylinderSegment::default()
+            };
+            let m = crossed_cylinders(r, gap, &seg);
+            let q = quality(&m);
+            assert!(
+                q.n_inverted == 0 && q.min_scaled_jacobian > 0.3,
+                "{symmetry:?}"
+            );
+            // Mirror halves of a symmetric grading: volumes exact up to rounding (1e-12).
+            for b in 0..2 {
+                let v = m.volume_of_body(b) * parts;
+                assert!(
+                    (v - full.volume_of_body(b)).abs() < 1e-12,
+                    "{symmetry:?} body {b}"
+                );
+            }
+            // Both bodies on the kept side, and each reaches the symmetry planes.
+            let quarter = symmetry == Symmetry::Quarter;
+            assert!(m
+                .nodes
+                .iter()
+                .all(|p| p[0] >= 0.0 && (!quarter || p[1] >= 0.0)));
+            for name in ["contact0", "contact1"] {
+                let nodes = &m.node_sets[name];
+                assert!(nodes.iter().any(|&a| m.nodes[a][0] == 0.0));
+                assert!(!quarter || nodes.iter().any(|&a| m.nodes[a][1] == 0.0));
+                // The contact point (origin, and z = gap above) is a node.
+                let z0 = if name == "contact0" { 0.0 } else { gap };
+                assert!(nodes.iter().any(|&a| {
+                    let p = m.nodes[a];
+                    p[0] == 0.0 && p[1].abs() < 1e-15 && (p[2] - z0).abs() < 1e-15
+                }));
+                outward_normals(&m, name);
+            }
+            assert!(outward_normals(&m, "base1")
+                .iter()
+                .all(|n| (n[2] - 1.0).abs() < 1e-12));
+        }
     }
 }

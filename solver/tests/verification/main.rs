@@ -4,7 +4,9 @@
 mod common;
 mod contact_tangent;
 mod coulomb;
+mod hertz;
 mod locking;
+mod mindlin;
 mod newton;
 mod patch;
 mod pillar;
