@@ -119,6 +119,8 @@ fn record(
         n_contact: res.active_points as u32,
         stick_fraction: res.stick_fraction(),
         newton_iterations: report.iterations as u32,
+        kinetic_energy: problem.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy),
+        max_penetration: contact.max_penetration(),
         patch,
     }
 }
@@ -182,6 +184,7 @@ fn run_in_pool(
         growth: 1.5,
         cutback: 0.25,
         max_increments: 20_000,
+        active_set_passes: 6,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;
