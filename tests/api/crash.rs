@@ -14,13 +14,19 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
     let dir = root.path().join("data");
     let mut app = spawn_app_in(&dir, 3, &[]).await;
     let (sweep, jobs) = app
-        .submit(&json!({"name": "crash", "base": {"mesh_size": 1.0, "u_max": 0.15}, "grid": {"hc": [1.8, 2.8, 3.8]}}))
+        .submit(&json!({"name": "crash", "base": {"mesh_size": 1.0, "u_max": 0.3}, "grid": {"hc": [1.8, 2.8, 3.8]}}))
         .await;
-    app.wait_for(sweep, Duration::from_secs(60), |v| {
+    // Kill once all three run and have written an increment to their
+    // (partial) result files.
+    app.wait_for(sweep, Duration::from_secs(120), |v| {
         v["counts"]["running"] == 3
+            && v["jobs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|j| j["fraction"].as_f64().unwrap() > 0.0)
     })
     .await;
-    tokio::time::sleep(Duration::from_secs(2)).await;
     app.child.kill().unwrap(); // SIGKILL
     app.child.wait().unwrap();
     let left: Vec<String> = files_in(&dir.join("results"));
@@ -29,6 +35,7 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
         left.iter().all(|f| f.ends_with(".partial")),
         "a final file before completion: {left:?}"
     );
+    assert!(!left.is_empty(), "the solves had started writing");
     drop(app);
 
     let app = spawn_app_in(&dir, 2, &[]).await;
@@ -44,7 +51,7 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
                     let path = root.path().join(format!("dl-{id}.h5"));
                     std::fs::write(&path, r.bytes().await.unwrap()).unwrap();
                     let h = read_history(&path).expect("a served file is complete");
-                    assert_eq!(*h.column("u").unwrap().last().unwrap(), 0.15);
+                    assert_eq!(*h.column("u").unwrap().last().unwrap(), 0.3);
                     *downloads.entry(*id).or_default() += 1;
                 }
                 s => panic!("job {id}: status {s}"),
