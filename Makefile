@@ -11,7 +11,7 @@ run: setup
 
 # The whole test suite (what CI runs through .ci/run).
 test: setup lint
-	cargo test --workspace
+	scripts/run-tests.sh
 
 lint:
 	cargo fmt --all -- --check
