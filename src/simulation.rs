@@ -6,7 +6,7 @@
 use crate::params::JobParams;
 use crate::results::writer::ResultWriter;
 use anyhow::Context;
-use spp_solver::nonlinear::Control;
+use spp_solver::nonlinear::{Control, IncrementReport};
 use spp_solver::spp::record::IncrementRecord;
 use spp_solver::spp::{run_spp, SppSummary};
 use std::path::Path;
@@ -20,12 +20,13 @@ pub struct Output<'a> {
 }
 
 /// Runs `params` on `threads` solver threads; `on_increment` sees each
-/// record (progress, cancellation). Returns the run's summary.
+/// record and the solver's report of the increment (progress, diagnostics,
+/// cancellation). Returns the run's summary.
 pub fn run_simulation(
     params: &JobParams,
     output: Option<Output<'_>>,
     threads: usize,
-    mut on_increment: impl FnMut(&IncrementRecord) -> Control + Send,
+    mut on_increment: impl FnMut(&IncrementRecord, &IncrementReport) -> Control + Send,
 ) -> anyhow::Result<SppSummary> {
     if let Err(errors) = params.validate() {
         let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
@@ -36,7 +37,7 @@ pub fn run_simulation(
     let mut writer: Option<ResultWriter> = None;
     let mut write_error: Option<anyhow::Error> = None;
     let json = params.to_json();
-    let run = run_spp(&spp, |rec, problem, _| {
+    let run = run_spp(&spp, |rec, problem, report| {
         if let Some(o) = output {
             let w = match writer.as_mut() {
                 Some(w) => Ok(w),
@@ -48,7 +49,7 @@ pub fn run_simulation(
                 return Control::Cancel;
             }
         }
-        on_increment(rec)
+        on_increment(rec, report)
     });
     if let Some(e) = write_error {
         return Err(e.context("writing the result file"));

@@ -62,6 +62,10 @@ pub struct SimulateArgs {
     /// Store the displacement field every N increments (and the last).
     #[arg(long, default_value_t = 10)]
     pub frame_stride: usize,
+    /// Also print, per increment, the failed attempts before it converged,
+    /// the active-set passes and the time split.
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 impl SimulateArgs {
@@ -93,8 +97,25 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         frame_stride: args.frame_stride,
     });
     let mut n = 0;
-    let s = run_simulation(&params, output, args.threads, |rec| {
+    let verbose = args.verbose;
+    let s = run_simulation(&params, output, args.threads, |rec, report| {
         n += 1;
+        if verbose {
+            for f in &report.failures {
+                eprintln!("    cut back: {f}");
+            }
+            let t = &report.timings;
+            eprintln!(
+                "    step {:.3e}  active-set passes {} (pending {})  assembly {:.2}s  factor {:.2}s  solve {:.2}s  residuals {:?}",
+                report.step,
+                report.active_set_passes,
+                report.active_set_pending,
+                t.assembly.as_secs_f64(),
+                t.factorization.as_secs_f64(),
+                t.solve.as_secs_f64(),
+                report.residual_history.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>()
+            );
+        }
         eprintln!(
             "inc {n:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  t {:6.1}s",
             rec.u,

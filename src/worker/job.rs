@@ -64,7 +64,7 @@ pub(super) async fn run_job<Q: JobQueue>(
                 path: &path,
                 frame_stride: stride,
             };
-            run_simulation(&params, Some(output), 1, |rec| {
+            run_simulation(&params, Some(output), 1, |rec, _| {
                 increment += 1;
                 progress_tx.send_replace(Progress {
                     increment,

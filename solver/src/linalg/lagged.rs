@@ -21,6 +21,8 @@ use std::sync::Arc;
 /// Settings of the lagged solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LaggedSettings {
+    /// Relative GMRES residual of a solve: the tightest allowed (the caller
+    /// may ask for less with `set_relative_tolerance`).
     pub tolerance: f64,
     pub restart: usize,
     pub max_iterations: usize,
@@ -60,6 +62,8 @@ pub struct LaggedKrylov<F> {
     transpose: Option<(Arc<CscPattern>, Vec<usize>)>,
     factored_pattern: Option<Arc<CscPattern>>,
     refactor: bool,
+    /// Tolerance asked for by the caller (None: `settings.tolerance`).
+    requested: Option<f64>,
 }
 
 impl<F: LinearSolver> LaggedKrylov<F> {
@@ -72,6 +76,7 @@ impl<F: LinearSolver> LaggedKrylov<F> {
             transpose: None,
             factored_pattern: None,
             refactor: true,
+            requested: None,
         }
     }
 
@@ -141,8 +146,13 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
         Ok(())
     }
 
+    fn set_relative_tolerance(&mut self, tolerance: f64) {
+        self.requested = Some(tolerance.max(self.settings.tolerance));
+    }
+
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
         self.stats.solves += 1;
+        let tolerance = self.requested.unwrap_or(self.settings.tolerance);
         let b = rhs.to_vec();
         for attempt in 0..2 {
             let m = self.matrix.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
@@ -154,7 +164,7 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
                 rhs,
                 s.restart,
                 s.max_iterations,
-                s.tolerance,
+                tolerance,
                 |x, y| m.mul_vec(x, y),
                 |z| {
                     if let Err(e) = inner.solve_in_place(z) {

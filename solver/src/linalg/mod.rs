@@ -86,6 +86,9 @@ pub trait LinearSolver: Send {
     fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError>;
     /// Overwrites `rhs` with the solution of A x = rhs.
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError>;
+    /// The relative residual the next solves need (inexact Newton); direct
+    /// solvers are exact and ignore it.
+    fn set_relative_tolerance(&mut self, _tolerance: f64) {}
 }
 
 /// A tridiagonal test matrix: `diag` on the diagonal, -1 -/+ `skew` off it

@@ -13,10 +13,17 @@
 //! width); substrate rings out to the square of half-width a = min(2R,
 //! n h_max / 2) (n is raised if that leaves a < 1.3 R), then Cartesian bands
 //! graded to at most h_max at the block edges; substrate layers graded in z
-//! from s at the junction to at most h_max; pillar layers uniform, about s.
+//! from s at the junction to at most DEPTH_ELEMENT_FACTOR h_max; pillar
+//! layers uniform, about s.
 
 use super::body::extrude;
 use super::grading::{graded, uniform};
+
+/// Substrate layers grow in depth from s to this multiple of the largest
+/// in-plane substrate element. Deep in the block the strains are small and
+/// smooth; at s = 0.5 this halves the layers (31,584 to 19,488 dofs) and
+/// moves the force at u = 3 mm by +0.2% (BENCHMARKS.md).
+pub const DEPTH_ELEMENT_FACTOR: f64 = 3.0;
 use super::section::{substrate_section, SubstrateLayout, CORE_BULGE, CORE_HALF_WIDTH};
 use super::Mesh;
 
@@ -245,7 +252,11 @@ pub(crate) fn spp_body(geom: &SppGeometry) -> Result<Mesh, MeshError> {
         h_max: geom.max_substrate_element,
     };
     let section = substrate_section(&layout);
-    let depth = graded(geom.substrate_thickness, s, geom.max_substrate_element);
+    let depth = graded(
+        geom.substrate_thickness,
+        s,
+        DEPTH_ELEMENT_FACTOR * geom.max_substrate_element,
+    );
     let substrate_z: Vec<f64> = depth.iter().rev().map(|z| -z).collect();
     let pillar_z = uniform(geom.pillar_height, d.n_pillar_layers);
     let mut mesh = extrude(&section, &substrate_z, &pillar_z);

@@ -167,16 +167,21 @@ fn mesh_spp_element_sizes_near_edges_and_in_pillars() {
     for s in [0.5, 0.3] {
         let g = geometry(s, 1.0, 2.8);
         let mesh = spp_mesh(&g).unwrap();
-        let on_edge = |p: [f64; 3]| {
-            (p[0].abs() - 7.5).abs() < 1e-9
-                || (p[1].abs() - 7.5).abs() < 1e-9
-                || (p[2] + 9.0).abs() < 1e-9
-        };
-        let (mut edge_max, mut lo, mut hi) = (0.0f64, f64::INFINITY, 0.0f64);
+        // In-plane edges on the block's sides; layers in depth up to
+        // DEPTH_ELEMENT_FACTOR h_max.
+        let on_side =
+            |p: [f64; 3]| (p[0].abs() - 7.5).abs() < 1e-9 || (p[1].abs() - 7.5).abs() < 1e-9;
+        let (mut edge_max, mut depth_max) = (0.0f64, 0.0f64);
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         for e in elements_where(&mesh, 0, |z| z < 0.0) {
             let x = mesh.element_coordinates(e);
-            if x.iter().any(|&p| on_edge(p)) {
-                edge_max = edge_max.max(edge_length_range(&x).1);
+            let span = |c: usize| {
+                let v = x.iter().map(|p| p[c]);
+                v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+            };
+            depth_max = depth_max.max(span(2));
+            if x.iter().any(|&p| on_side(p)) {
+                edge_max = edge_max.max(span(0).min(span(1)));
             }
         }
         for e in elements_where(&mesh, 0, |z| z > 0.0) {
@@ -185,10 +190,13 @@ fn mesh_spp_element_sizes_near_edges_and_in_pillars() {
             hi = hi.max(b);
         }
         println!(
-            "s {s}: largest edge at block boundary {edge_max:.4}, pillar edges {lo:.4} .. {hi:.4}"
+            "s {s}: largest in-plane edge at the block sides {edge_max:.4}, deepest layer \
+             {depth_max:.4}, pillar edges {lo:.4} .. {hi:.4}"
         );
         // 1e-9: the grading caps sizes at h_max exactly, up to rounding.
         assert!(edge_max <= g.max_substrate_element + 1e-9);
+        assert!(depth_max <= DEPTH_ELEMENT_FACTOR * g.max_substrate_element + 1e-9);
+        assert!(depth_max > g.max_substrate_element, "layers grow in depth");
         // Factor 2 of s: O-grid core cells are 4b/(pi R) = 0.64 of the arc spacing.
         assert!(lo > 0.5 * s && hi < 2.0 * s);
     }

@@ -20,6 +20,9 @@ pub struct IncrementSettings {
     pub max_increments: usize,
     /// Newton solves after the first when the active set changes.
     pub active_set_passes: usize,
+    /// Retry an increment from the previous state (instead of the secant
+    /// predictor) only when Newton failed within this many iterations.
+    pub retry_below_iterations: usize,
 }
 
 impl Default for IncrementSettings {
@@ -33,6 +36,7 @@ impl Default for IncrementSettings {
             cutback: 0.25,
             max_increments: 100_000,
             active_set_passes: 5,
+            retry_below_iterations: usize::MAX,
         }
     }
 }
@@ -96,8 +100,12 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             // Active-set loop: re-solve while the discrete state changes.
             let (mut passes, mut pending) = (0, 0);
             while o.converged {
+                let before = pending;
                 pending = system.update_active_set(target, &trial);
-                if pending == 0 || passes == settings.active_set_passes {
+                // Stop when the set no longer settles (points cycling between
+                // facets) or the passes ran out.
+                let cycling = passes >= 2 && pending >= before;
+                if pending == 0 || passes == settings.active_set_passes || cycling {
                     break;
                 }
                 passes += 1;
@@ -115,11 +123,17 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 break;
             }
             system.rollback();
+            // A predictor that led Newton far (many iterations) before it
+            // failed was not the problem: the step is too long.
+            let early = o.iterations <= settings.retry_below_iterations;
             failures.push(format!(
                 "lambda {target:.9}: {}",
                 o.failure.as_deref().unwrap_or("no convergence")
             ));
             last_failure = o.failure.unwrap_or_default();
+            if !early {
+                break;
+            }
         }
         let Some((o, active_set_passes, active_set_pending)) = outcome else {
             cutbacks += 1;

@@ -5,7 +5,9 @@
 //! and `|du . r| <= energy_tolerance * |du_0 . r_0|` (the energy test is
 //! waived once ||r|| is below 1e-3 of the force bound).
 //! The force bound never falls below the system's round-off estimate, so a
-//! tolerance tighter than the arithmetic allows cannot stall the solve.
+//! tolerance tighter than the arithmetic allows cannot stall the solve; with
+//! a stagnation test, a residual that holds the force test but no longer
+//! falls is converged too.
 
 use super::{EvaluationError, IncrementalSystem, Timings};
 use crate::linalg::{CscMatrix, LinearSolver};
@@ -25,6 +27,12 @@ pub struct NewtonSettings {
     pub line_search_steps: usize,
     /// Give up when ||r|| grows beyond this factor of the first residual.
     pub divergence_factor: f64,
+    /// Relative accuracy asked of each linear solve away from convergence
+    /// (iterative solvers; direct solvers are exact).
+    pub linear_tolerance: f64,
+    /// From this many iterations on, give up when the residual has not
+    /// halved over the last four (0: never).
+    pub stagnation_iterations: usize,
 }
 
 impl Default for NewtonSettings {
@@ -36,6 +44,8 @@ impl Default for NewtonSettings {
             energy_tolerance: 1e-16,
             line_search_steps: 4,
             divergence_factor: 1e8,
+            linear_tolerance: 1e-6,
+            stagnation_iterations: 0,
         }
     }
 }
@@ -106,6 +116,25 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             out.failure = Some(format!("diverged: residual {r_norm:.3e} N"));
             return out;
         }
+        // Stagnation: no halving over the last four iterations (a contact
+        // point cycling between states, or no solution at this step).
+        let h = &out.residual_history;
+        if settings.stagnation_iterations > 0
+            && out.iterations >= settings.stagnation_iterations
+            && h.len() > 4
+            && r_norm > 0.5 * h[h.len() - 5]
+        {
+            if r_norm <= force_bound {
+                // The force test holds and round-off stops the energy test.
+                out.converged = true;
+                return out;
+            }
+            out.failure = Some(format!(
+                "stagnated after {} iterations at residual {r_norm:.3e} N > {force_bound:.3e} N",
+                out.iterations
+            ));
+            return out;
+        }
         if out.iterations >= settings.max_iterations {
             out.failure = Some(format!(
                 "{} iterations, residual {r_norm:.3e} N > {force_bound:.3e} N",
@@ -113,7 +142,14 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             ));
             return out;
         }
-        // Newton direction: K du = -r
+        // Newton direction: K du = -r, solved only as accurately as the
+        // iteration needs (inexact Newton): a relative error eta leaves eta
+        // ||r|| in the next residual, so eta = `linear_tolerance` does not
+        // hold up the quadratic decrease, and near convergence eta may grow
+        // until that part is a tenth of the force bound.
+        linear.set_relative_tolerance(
+            (0.1 * force_bound / r_norm).clamp(settings.linear_tolerance, 0.1),
+        );
         let t = Instant::now();
         if let Err(e) = linear.factorize(tangent) {
             out.failure = Some(e.to_string());

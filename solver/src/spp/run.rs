@@ -174,6 +174,14 @@ fn run_in_pool(
         force_tolerance: 1e-7,
         energy_tolerance: 1e-14,
         max_iterations: 16,
+        // Forces are of order G R^2; once the pillars have parted the
+        // reactions vanish and a relative test alone would chase round-off.
+        absolute_force_tolerance: 1e-9
+            * params.shear_modulus
+            * params.geometry.radius
+            * params.geometry.radius,
+        linear_tolerance: 1e-4,
+        stagnation_iterations: 8,
         ..NewtonSettings::default()
     };
     let increments = IncrementSettings {
@@ -185,6 +193,7 @@ fn run_in_pool(
         cutback: 0.25,
         max_increments: 20_000,
         active_set_passes: 6,
+        retry_below_iterations: 3,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;
