@@ -147,6 +147,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         s.max_penetration, s.max_kinetic_energy, s.pattern_rebuilds
     );
     println!(
+        "driver work {:.4e} N mm  damping dissipated {:.4e} N mm",
+        s.driver_work, s.damping_energy
+    );
+    println!(
         "factorizations {}  GMRES iterations {}",
         s.factorizations, s.gmres_iterations
     );

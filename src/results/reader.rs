@@ -55,7 +55,12 @@ pub fn read_history(path: &Path) -> Result<History> {
     let group = file.group(schema::HISTORY).map_err(h5)?;
     let mut columns = Vec::with_capacity(schema::HISTORY_F64.len());
     for c in &schema::HISTORY_F64 {
-        let ds = group.dataset(c.name).map_err(h5)?;
+        let ds = match group.dataset(c.name) {
+            Ok(ds) => ds,
+            // Files written before a column was added still read.
+            Err(_) if schema::ADDED_HISTORY_F64.contains(&c.name) => continue,
+            Err(e) => return Err(h5(e)),
+        };
         columns.push(HistoryColumn {
             name: c.name.to_string(),
             units: read_string_attr(&ds, attr::DATASET_UNITS).map_err(h5)?,

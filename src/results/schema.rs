@@ -88,7 +88,7 @@ impl Column {
 
 /// The f64 columns of `/history`, each a 1-D dataset of n_increments.
 #[rustfmt::skip] // one column a line: the table reads like docs/results.md
-pub const HISTORY_F64: [Column; 13] = [
+pub const HISTORY_F64: [Column; 14] = [
     Column { name: "time", units: "s", meaning: "time = u / driving speed", value: |r| r.time },
     Column { name: "u", units: "mm", meaning: "driver displacement of the top face in y", value: |r| r.u },
     Column { name: "u_contact", units: "mm", meaning: "u from first contact; NaN before contact", value: |r| r.u_contact },
@@ -101,8 +101,13 @@ pub const HISTORY_F64: [Column; 13] = [
     Column { name: "contact_area", units: "mm^2", meaning: "contact area", value: |r| r.contact_area },
     Column { name: "stick_fraction", units: "1", meaning: "fraction of contact points that stick", value: |r| r.stick_fraction },
     Column { name: "kinetic_energy", units: "N mm", meaning: "kinetic energy at the increment end; ~0 when quasi-static", value: |r| r.kinetic_energy },
+    Column { name: "damping_energy", units: "N mm", meaning: "energy dissipated by the snap damping since the start", value: |r| r.damping_energy },
     Column { name: "max_penetration", units: "mm", meaning: "largest penetration left by the contact penalty", value: |r| r.max_penetration },
 ];
+
+/// Columns added to `spp-result/1` after its first files: a reader accepts
+/// files without them.
+pub const ADDED_HISTORY_F64: [&str; 1] = ["damping_energy"];
 
 /// `/history/n_contact` (u32, n_increments): points in stick or slip.
 pub const N_CONTACT: DatasetSpec = spec("n_contact", "-");

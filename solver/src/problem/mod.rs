@@ -54,6 +54,24 @@ pub struct Inertia {
     lambda_n: f64,
     /// Kinetic energy (N mm) at the last commit.
     pub kinetic_energy: f64,
+    /// Mass-proportional (Rayleigh) damping alpha (1/s): the force
+    /// alpha m (v - v_ref) per dof, against the velocity relative to the
+    /// body's support (`reference` per unit load factor).
+    pub damping: f64,
+    reference: Vec<f64>,
+    /// Energy dissipated by that damping up to the last commit (N mm).
+    pub damping_energy: f64,
+}
+
+impl Inertia {
+    /// Velocity of each dof relative to its support's, backward Euler.
+    fn relative_velocity(&self, d: usize, u: f64, dt: f64) -> f64 {
+        let v_ref = self
+            .reference
+            .get(d)
+            .map_or(0.0, |r| r / self.time_per_load_factor);
+        (u - self.u_n[d]) / dt - v_ref
+    }
 }
 
 /// Solid, contact and inertia of one simulation.
@@ -143,7 +161,25 @@ impl<M: Hyperelastic> Problem<M> {
             v_n: vec![0.0; n],
             lambda_n: 0.0,
             kinetic_energy: 0.0,
+            damping: 0.0,
+            reference: Vec::new(),
+            damping_energy: 0.0,
         });
+        self
+    }
+
+    /// Adds mass-proportional damping `alpha` (1/s) to the inertia, acting
+    /// on the velocity relative to `reference` (full length: each dof's
+    /// displacement per unit load factor if its body moved with its support;
+    /// for the SPP, the driver's for the top body and zero for the bottom).
+    pub fn with_damping(mut self, alpha: f64, reference: Vec<f64>) -> Self {
+        let inertia = self
+            .inertia
+            .as_mut()
+            .expect("with_inertia before with_damping");
+        assert_eq!(reference.len(), inertia.mass.len());
+        inertia.damping = alpha;
+        inertia.reference = reference;
         self
     }
 
@@ -263,12 +299,19 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
         if let Some(inertia) = &self.inertia {
             let dt = (lambda - inertia.lambda_n) * inertia.time_per_load_factor;
             if dt > 0.0 {
+                let alpha = inertia.damping;
                 for d in 0..self.f_int.len() {
                     let a = (self.u_full[d] - inertia.u_n[d] - dt * inertia.v_n[d]) / (dt * dt);
-                    self.f_int[d] += inertia.mass[d] * a;
+                    let mut f = inertia.mass[d] * a;
+                    if alpha > 0.0 {
+                        f += alpha
+                            * inertia.mass[d]
+                            * inertia.relative_velocity(d, self.u_full[d], dt);
+                    }
+                    self.f_int[d] += f;
                     if let (Some(t), Some(e)) = (tangent.as_deref_mut(), dofs.equation(d)) {
                         let k = t.pattern.position(e, e).expect("diagonal in pattern");
-                        t.values[k] += inertia.mass[d] / (dt * dt);
+                        t.values[k] += inertia.mass[d] * (1.0 / (dt * dt) + alpha / dt);
                     }
                 }
             }
@@ -325,16 +368,21 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
         }
         if let Some(inertia) = &mut self.inertia {
             let dt = (lambda - inertia.lambda_n) * inertia.time_per_load_factor;
-            let mut ke = 0.0;
+            let (mut ke, mut dissipated) = (0.0, 0.0);
             for d in 0..full.len() {
                 let v = if dt > 0.0 {
                     (full[d] - inertia.u_n[d]) / dt
                 } else {
                     0.0
                 };
+                if dt > 0.0 && inertia.damping > 0.0 {
+                    let w = inertia.relative_velocity(d, full[d], dt);
+                    dissipated += inertia.damping * inertia.mass[d] * w * w * dt;
+                }
                 inertia.v_n[d] = v;
                 ke += 0.5 * inertia.mass[d] * v * v;
             }
+            inertia.damping_energy += dissipated;
             inertia.u_n.copy_from_slice(&full);
             inertia.lambda_n = lambda;
             inertia.kinetic_energy = ke;

@@ -24,6 +24,13 @@ pub struct SppParams {
     pub speed: f64,
     /// Density (t/mm^3) for the implicit dynamics through the snap.
     pub density: f64,
+    /// Mass-proportional damping alpha (1/s) of the motion relative to each
+    /// body's support: damps the snap's ringing; its dissipated energy is
+    /// reported (negligible while the pillars move quasi-statically). The
+    /// default 1e4 is about critical (2 omega_1) for the first bending mode
+    /// of an L = 4.8 pillar (818 Hz); on the coarse run it changes B and the
+    /// forces at u = 8, 9, 10 mm by < 1e-4 relative (BENCHMARKS.md).
+    pub damping: f64,
     /// Normal and tangential penalties as multiples of E / s (MPa/mm).
     pub penalty_factor: f64,
     /// Stop this far (mm of driver displacement) after separation.
@@ -65,6 +72,7 @@ impl Default for SppParams {
             u_max: None,
             speed: 0.2,
             density: PDMS_DENSITY,
+            damping: 1e4,
             penalty_factor: 20.0,
             separation_margin: 0.5,
             max_increment: 0.2,

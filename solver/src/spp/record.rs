@@ -56,6 +56,8 @@ pub struct IncrementRecord {
     /// Kinetic energy (N mm) at the end of the increment: ~0 while the run is
     /// quasi-static, large only through a snap.
     pub kinetic_energy: f64,
+    /// Energy dissipated by the snap damping since the start (N mm).
+    pub damping_energy: f64,
     /// Largest penetration left by the penalty over the contact points (mm).
     pub max_penetration: f64,
     /// The contact patch of this increment.

@@ -44,6 +44,10 @@ pub struct SppSummary {
     /// Largest kinetic energy at an increment end (N mm): the size of the
     /// dynamic effects, compared with the elastic work.
     pub max_kinetic_energy: f64,
+    /// Energy dissipated by the snap damping (N mm) and the work the driver
+    /// did on the top face (N mm, the integral of reaction . du).
+    pub damping_energy: f64,
+    pub driver_work: f64,
     /// Symbolic factorizations caused by new contact couplings.
     pub pattern_rebuilds: usize,
     /// Numeric factorizations (lagged solver; Newton iterations with LU).
@@ -120,6 +124,7 @@ fn record(
         stick_fraction: res.stick_fraction(),
         newton_iterations: report.iterations as u32,
         kinetic_energy: problem.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy),
+        damping_energy: problem.inertia.as_ref().map_or(0.0, |i| i.damping_energy),
         max_penetration: contact.max_penetration(),
         patch,
     }
@@ -214,6 +219,10 @@ fn run_in_pool(
             .max_kinetic_energy
             .max(p.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy));
         s.pattern_rebuilds = contact.pattern_rebuilds;
+        if let Some(prev) = run.records.last() {
+            s.driver_work += 0.5 * (rec.shear_force() + prev.shear_force()) * (rec.u - prev.u);
+        }
+        s.damping_energy = rec.damping_energy;
         s.increments += 1;
         s.newton_iterations += report.iterations;
         s.final_u = rec.u;

@@ -68,9 +68,18 @@ pub fn spp_problem(params: &SppParams) -> Result<Problem<NeoHooke>, MeshError> {
     );
     let material = NeoHooke::new(params.shear_modulus, params.bulk_ratio);
     let time_per_load_factor = u_max / params.speed;
+    // Damping acts on velocities relative to each body's support: the top
+    // body's interior moves with the driver (+y), the bottom's rests.
+    let mut reference = vec![0.0; mesh.n_dofs()];
+    for (conn, &body) in mesh.elements.iter().zip(&mesh.element_body) {
+        if body == 1 {
+            conn.iter().for_each(|&n| reference[3 * n + 1] = u_max);
+        }
+    }
     Ok(
         Problem::new(mesh, material, Formulation::MeanDilatation, bc, &[])
             .with_contact(contact)
-            .with_inertia(params.density, time_per_load_factor),
+            .with_inertia(params.density, time_per_load_factor)
+            .with_damping(params.damping, reference),
     )
 }

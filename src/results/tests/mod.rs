@@ -73,6 +73,7 @@ fn record(i: usize) -> IncrementRecord {
         stick_fraction: 0.2 * x,
         newton_iterations: 3 + i as u32,
         kinetic_energy: 1e-9 * x,
+        damping_energy: 1e-8 * x,
         max_penetration: 1e-3 * x,
         patch: (0..N_POINTS[i]).map(|j| point(i, j)).collect(),
     }
