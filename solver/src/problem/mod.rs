@@ -13,6 +13,8 @@
 //! Reactions at prescribed dofs: f_int + f_contact + M a - lambda f_ext (N).
 
 mod contact_set;
+#[cfg(test)]
+mod inertia_tests;
 mod stage;
 
 pub use contact_set::{ContactSet, PairState};
