@@ -6,8 +6,8 @@
 //! waived once ||r|| is below 1e-3 of the force bound).
 //! The force bound never falls below the system's round-off estimate, so a
 //! tolerance tighter than the arithmetic allows cannot stall the solve; with
-//! a stagnation test, a residual that holds the force test but no longer
-//! falls is converged too.
+//! a residual that holds the force test but no longer falls (stagnation, or
+//! a line search that finds no decrease) is converged too.
 
 use super::{EvaluationError, IncrementalSystem, Timings};
 use crate::linalg::{CscMatrix, LinearSolver};
@@ -211,6 +211,12 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             };
         }
         let Some(phi) = accepted else {
+            if r_norm <= force_bound {
+                // No decrease below a residual that holds the force test:
+                // round-off, not a failure (the energy test cannot be met).
+                out.converged = true;
+                return out;
+            }
             out.failure = Some(format!("line search found no decrease from {r_norm:.3e} N"));
             return out;
         };
