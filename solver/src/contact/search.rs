@@ -31,6 +31,12 @@ pub struct SearchParams {
     pub edge_tolerance: f64,
     /// Reject master facets with n_s . n_m above this (same-facing).
     pub max_normal_alignment: f64,
+    /// Reject master facets behind which the point lies deeper than this
+    /// fraction of the search distance (a facet size): penalty contact
+    /// leaves penetrations of about 1e-2 of it, so a deeper one is a point
+    /// that crossed a convex rim edge-first, where the nearest facet it
+    /// still projects onto would push it out the far side.
+    pub max_depth: f64,
 }
 
 impl Default for SearchParams {
@@ -39,6 +45,7 @@ impl Default for SearchParams {
             distance_factor: 1.0,
             edge_tolerance: 0.05,
             max_normal_alignment: 0.3,
+            max_depth: 0.25,
         }
     }
 }
@@ -110,6 +117,7 @@ impl MasterGrid {
             let valid = pr.converged
                 && pr.outside <= params.edge_tolerance
                 && norm(sub(p, pr.point)) <= self.search_distance
+                && pr.gap >= -params.max_depth * self.search_distance
                 && dot(slave_normal, pr.normal) <= params.max_normal_alignment;
             if !valid {
                 continue;
