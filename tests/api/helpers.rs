@@ -2,6 +2,7 @@
 //! fresh data directory, and small HTTP helpers.
 
 use serde_json::{json, Value};
+use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -204,4 +205,82 @@ fn clock_ticks_per_second() -> f64 {
         .and_then(|o| String::from_utf8(o.stdout).ok())
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or(100.0)
+}
+
+/// Seconds each thread of process `pid` has been running or runnable
+/// (waiting for a core): fields 1 and 2 of /proc/<pid>/task/<tid>/schedstat,
+/// in ns. A thread that always wants a core accrues one second per second
+/// however loaded the machine is; threads that exited are absent.
+pub fn thread_demand(pid: u32) -> BTreeMap<u32, f64> {
+    let mut out = BTreeMap::new();
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return out;
+    };
+    for task in tasks.flatten() {
+        let Ok(tid) = task.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        // The thread may exit between the listing and the read.
+        let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) else {
+            continue;
+        };
+        let f: Vec<f64> = stat
+            .split_whitespace()
+            .take(2)
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if f.len() == 2 {
+            out.insert(tid, (f[0] + f[1]) * 1e-9);
+        }
+    }
+    out
+}
+
+/// How many cores a process asks for on average: the summed growth of
+/// [`thread_demand`] over the threads alive at consecutive samples, over
+/// the time between them. Unlike CPU time over wall time, which a machine
+/// with N cores caps at N (and other work on the machine lowers), this
+/// shows a process that runs more threads than its budget even on a small
+/// or busy machine. Time of a thread between its last sample and its exit
+/// is missed, so sample often (every few hundred ms).
+pub struct DemandMeter {
+    pid: u32,
+    last: BTreeMap<u32, f64>,
+    at: Instant,
+    demand: f64,
+    wall: f64,
+}
+
+impl DemandMeter {
+    pub fn start(pid: u32) -> DemandMeter {
+        DemandMeter {
+            pid,
+            last: thread_demand(pid),
+            at: Instant::now(),
+            demand: 0.0,
+            wall: 0.0,
+        }
+    }
+
+    pub fn sample(&mut self) {
+        let now = thread_demand(self.pid);
+        let at = Instant::now();
+        for (tid, d) in &now {
+            if let Some(before) = self.last.get(tid) {
+                self.demand += (d - before).max(0.0);
+            }
+        }
+        self.wall += (at - self.at).as_secs_f64();
+        self.last = now;
+        self.at = at;
+    }
+
+    /// Mean number of the process's threads running or runnable so far.
+    pub fn cores(&self) -> f64 {
+        if self.wall > 0.0 {
+            self.demand / self.wall
+        } else {
+            0.0
+        }
+    }
 }

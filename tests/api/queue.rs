@@ -1,7 +1,7 @@
 //! The queue under load: 200 jobs submitted at once all accounted for, and
 //! the CPU budget of the worker pool.
 
-use crate::helpers::{cpu_seconds, spawn_app, temp_dir, tiny};
+use crate::helpers::{cpu_seconds, spawn_app, temp_dir, tiny, DemandMeter};
 use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
@@ -93,6 +93,7 @@ async fn six_jobs_on_two_cores_use_at_most_two_cores() {
     let app = spawn_app(root.path(), 2).await;
     let pid = app.pid();
     let cpu0 = cpu_seconds(pid);
+    let mut demand = DemandMeter::start(pid);
     let t0 = Instant::now();
     let (sweep, _) = app
         .submit(&json!({"name": "budget", "base": {"mesh_size": 1.0, "u_max": 0.05}, "grid": {"hc": [1.8, 2.8, 3.8], "lx": [1.0, 0.5]}}))
@@ -107,13 +108,22 @@ async fn six_jobs_on_two_cores_use_at_most_two_cores() {
         }
         assert!(t0.elapsed() < Duration::from_secs(200), "{v}");
         tokio::time::sleep(Duration::from_millis(200)).await;
+        demand.sample();
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds(pid) - cpu0;
     let ratio = cpu / wall;
-    println!("6 jobs, --cores 2: cpu {cpu:.1} s over wall {wall:.1} s = {ratio:.2} cores; at most {most_running} running");
+    let asked = demand.cores();
+    println!("6 jobs, --cores 2: cpu {cpu:.1} s over wall {wall:.1} s = {ratio:.2} cores; threads running or runnable {asked:.2} on average; at most {most_running} running");
     assert!(most_running <= 2, "{most_running} jobs ran at once");
     assert!(ratio <= 2.1, "the server kept {ratio:.2} cores busy");
+    // On a 2-core machine CPU time over wall time cannot exceed 2 whatever
+    // the server does; the threads' demand (on a core or waiting for one)
+    // can, so this is the bound that fails if the solves use more threads.
+    assert!(
+        asked <= 2.1,
+        "the server's threads asked for {asked:.2} cores on average"
+    );
     assert!(
         cpu > 1.0,
         "the solves ran in the server process (cpu {cpu:.2} s)"
