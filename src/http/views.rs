@@ -28,6 +28,12 @@ pub fn fraction(j: &JobRow) -> f64 {
     }
 }
 
+/// `x` to 4 decimals, for fractions shown to people: the sum of a sweep's
+/// fractions over its job count prints as 0.48, not 0.4800000000000001.
+fn shown(x: f64) -> f64 {
+    (x * 1e4).round() / 1e4
+}
+
 #[derive(Serialize)]
 pub struct ProgressView {
     pub increment: i64,
@@ -88,7 +94,7 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
             increment: j.increment,
             u: j.u,
             u_max: j.u_max,
-            fraction: fraction(j),
+            fraction: shown(fraction(j)),
         },
         attempts: j.attempts,
         error: j.error.clone(),
@@ -192,7 +198,7 @@ pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> Swee
         progress: if jobs.is_empty() {
             1.0
         } else {
-            done / jobs.len() as f64
+            shown(done / jobs.len() as f64)
         },
         eta_seconds: eta_seconds(jobs, now, cores),
         done: jobs.iter().all(|j| j.state().is_terminal()),
@@ -201,7 +207,7 @@ pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> Swee
             .map(|j| JobBrief {
                 id: j.id,
                 state: j.state(),
-                fraction: fraction(j),
+                fraction: shown(fraction(j)),
             })
             .collect(),
     }
@@ -233,6 +239,31 @@ mod tests {
             result_file: None,
             reused_from: None,
         }
+    }
+
+    #[test]
+    fn progress_is_shown_to_four_decimals() {
+        // 2 + 0.1 + 0.2 + 0.1 = 2.4000000000000004 in binary.
+        let jobs = [
+            row("succeeded", 1.0, Some(0.0), Some(20.0)),
+            row("succeeded", 1.0, Some(0.0), Some(20.0)),
+            row("running", 0.1, Some(90.0), None),
+            row("running", 0.2, Some(90.0), None),
+            row("running", 0.123456, Some(90.0), None),
+        ];
+        let sweep = SweepRow {
+            id: 1,
+            name: "t".into(),
+            created_at: 0.0,
+            cancelled_at: None,
+        };
+        let v = serde_json::to_value(sweep_view(&sweep, &jobs[..4], 100.0, 2)).unwrap();
+        assert_eq!(v["progress"].to_string(), "0.575", "{v}");
+        let v = serde_json::to_value(sweep_view(&sweep, &jobs[..3], 100.0, 2)).unwrap();
+        assert_eq!(v["progress"].to_string(), "0.7", "{v}");
+        assert_eq!(v["jobs"][2]["fraction"].to_string(), "0.1", "{v}");
+        let v = serde_json::to_value(job_view(&jobs[4], 100.0)).unwrap();
+        assert_eq!(v["progress"]["fraction"].to_string(), "0.1235", "{v}");
     }
 
     #[test]
