@@ -3,13 +3,17 @@
 # configurations) through `spp serve --cores 2`, against the same jobs run
 # back to back with `spp simulate --threads 1`, two at a time (the same
 # CPU budget and the same policy: one solver thread per job). Prints both
-# rates and the service's overhead. Usage: bench/service.sh
+# rates, the service's overhead and the machine's load average at start and
+# end (other work on the machine slows both runs). Usage: bench/service.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q
 bin=./target/release/spp
 work=$(mktemp -d)
-trap 'kill "$server" 2>/dev/null || true; rm -rf "$work"' EXIT
+server=
+trap '[ -n "$server" ] && kill "$server" 2>/dev/null; rm -rf "$work"' EXIT
+load() { sed -E 's/.*load average: //' <<< "$(uptime)"; }
+load0=$(load)
 configs=("1 4.8" "1 3.8" "1 2.8" "1 1.8" "1 0.8" "0.5 2.8")
 n=${#configs[@]}
 
@@ -19,6 +23,7 @@ printf '%s\n' "${configs[@]}" | xargs -P 2 -L 1 sh -c \
 t1=$(date +%s.%N)
 direct=$(awk "BEGIN {print $t1 - $t0}")
 
+load1=$(load)
 $bin serve --data-dir "$work/data" --bind 127.0.0.1:0 --cores 2 > "$work/serve.out" 2> "$work/serve.log" &
 server=$!
 until grep -q listening "$work/serve.out" 2>/dev/null; do sleep 0.1; done
@@ -32,6 +37,8 @@ service=$(awk "BEGIN {print $t1 - $t0}")
 curl -sf "$url/v1/sweeps/1" | grep -q "\"succeeded\":$n" || { echo "not all jobs succeeded" >&2; exit 1; }
 
 printf 'jobs: %d (mesh_size 1.0, u_max 0.5), 2 cores\n' "$n"
+printf 'load average (1, 5, 15 min): %s before spp simulate, %s before spp serve, %s at the end\n' \
+  "$load0" "$load1" "$(load)"
 awk -v n="$n" -v d="$direct" -v s="$service" 'BEGIN {
   printf "spp simulate, 2 at a time: %6.1f s  %7.1f jobs/h\n", d, 3600 * n / d
   printf "spp serve --cores 2:       %6.1f s  %7.1f jobs/h\n", s, 3600 * n / s
