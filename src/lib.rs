@@ -5,6 +5,7 @@ pub mod cli;
 pub mod config;
 pub mod http;
 pub mod params;
+pub mod peer;
 pub mod plot;
 pub mod queue;
 pub mod results;

@@ -21,6 +21,8 @@ enum Command {
     Mesh(cli::mesh::MeshArgs),
     /// Run one SPP simulation to separation.
     Simulate(cli::simulate::SimulateArgs),
+    /// Write the job of `simulate` (same flags) as an Abaqus/CalculiX input deck.
+    ExportInp(cli::export_inp::ExportInpArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
@@ -32,6 +34,7 @@ fn main() -> anyhow::Result<()> {
         Command::Mesh(args) => cli::mesh::run(args),
         Command::BenchNewton(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
+        Command::ExportInp(args) => cli::export_inp::run(args),
         Command::Serve(args) => cli::serve::run(args),
     }
 }

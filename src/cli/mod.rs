@@ -1,7 +1,9 @@
 //! Subcommands of the `spp` binary.
 
 pub mod bench;
+pub mod export_inp;
 pub mod geometry;
+pub mod job_args;
 pub mod mesh;
 pub mod serve;
 pub mod simulate;
