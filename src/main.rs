@@ -23,6 +23,8 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
     /// Write the job of `simulate` (same flags) as an Abaqus/CalculiX input deck.
     ExportInp(cli::export_inp::ExportInpArgs),
+    /// Compare spp's result file with CalculiX's .dat of the exported deck.
+    PeerCompare(cli::peer_compare::PeerCompareArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
@@ -35,6 +37,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchNewton(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
         Command::ExportInp(args) => cli::export_inp::run(args),
+        Command::PeerCompare(args) => cli::peer_compare::run(args),
         Command::Serve(args) => cli::serve::run(args),
     }
 }

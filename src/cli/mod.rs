@@ -5,5 +5,6 @@ pub mod export_inp;
 pub mod geometry;
 pub mod job_args;
 pub mod mesh;
+pub mod peer_compare;
 pub mod serve;
 pub mod simulate;

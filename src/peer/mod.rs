@@ -5,4 +5,6 @@
 //! Units as everywhere in spp: mm, N, MPa, s (mass in t, density in t/mm^3).
 //! See `docs/peers.md` for the element and contact choices and the figures.
 
+pub mod compare;
+pub mod dat;
 pub mod inp;
