@@ -7,6 +7,7 @@ mod files;
 mod health;
 mod jobs;
 mod metrics;
+mod model;
 mod sweeps;
 mod views;
 
@@ -42,7 +43,7 @@ impl AppState {
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 14] = [
+pub const ROUTES: [(&str, &str); 15] = [
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -56,6 +57,7 @@ pub const ROUTES: [(&str, &str); 14] = [
     ("get", "/v1/jobs/{id}/result.h5"),
     ("get", "/v1/jobs/{id}/history.csv"),
     ("get", "/v1/jobs/{id}/plot.svg"),
+    ("get", "/v1/jobs/{id}/model.inp"),
     ("get", "/v1/sweeps/{id}/jobs"),
 ];
 
@@ -78,6 +80,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs/{id}/result.h5", get(files::job_result))
         .route("/v1/jobs/{id}/history.csv", get(files::job_history))
         .route("/v1/jobs/{id}/plot.svg", get(files::job_plot))
+        .route("/v1/jobs/{id}/model.inp", get(model::job_model))
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })

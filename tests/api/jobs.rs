@@ -210,3 +210,57 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
         .unwrap();
     assert_eq!(r.status(), 404);
 }
+
+#[tokio::test]
+async fn any_job_exports_as_an_input_deck() {
+    let root = temp_dir();
+    // No cores: the jobs stay queued; the deck needs only their parameters.
+    let app = spawn_app(root.path(), 0).await;
+    let (_, jobs) = app
+        .submit(&json!({"name": "deck", "base": tiny(),
+            "cases": [{"lx": 0.5}, {"adhesion_work": 0.05}]}))
+        .await;
+    let r = app.get(&format!("/v1/jobs/{}/model.inp", jobs[0])).await;
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "text/plain; charset=utf-8");
+    let disposition = r.headers()["content-disposition"].to_str().unwrap();
+    assert!(
+        disposition.contains(&format!("spp-job-{}.inp", jobs[0])),
+        "{disposition}"
+    );
+    let deck = r.text().await.unwrap();
+    assert!(
+        deck.starts_with("*HEADING\nspp job lx=0.5"),
+        "{}",
+        &deck[..200]
+    );
+    assert!(deck.contains("*ELEMENT, TYPE=C3D8I, ELSET=BODY0"));
+    assert!(deck.contains("*CONTACT PAIR, INTERACTION=PILLARS, TYPE=SURFACE TO SURFACE"));
+    assert!(deck.contains("*NODE FILE"));
+
+    let r = app
+        .get(&format!(
+            "/v1/jobs/{}/model.inp?element=C3D8&procedure=dynamic&field_output=false",
+            jobs[0]
+        ))
+        .await;
+    assert_eq!(r.status(), 200);
+    let deck = r.text().await.unwrap();
+    assert!(deck.contains("*ELEMENT, TYPE=C3D8, ELSET=BODY1"));
+    assert!(deck.contains("*DYNAMIC") && deck.contains("*DENSITY"));
+    assert!(!deck.contains("*NODE FILE"));
+
+    let r = app
+        .get(&format!("/v1/jobs/{}/model.inp?element=C3D20", jobs[0]))
+        .await;
+    assert_eq!(r.status(), 422);
+    let v: Value = r.json().await.unwrap();
+    assert_eq!(v["code"], "bad_query", "{v}");
+    // Adhesion has no standard keyword: refused with the reason.
+    let r = app.get(&format!("/v1/jobs/{}/model.inp", jobs[1])).await;
+    assert_eq!(r.status(), 422);
+    let v: Value = r.json().await.unwrap();
+    assert_eq!(v["code"], "not_exportable", "{v}");
+    assert!(v["message"].as_str().unwrap().contains("adhesion"), "{v}");
+    assert_eq!(app.get("/v1/jobs/999/model.inp").await.status(), 404);
+}

@@ -1,0 +1,59 @@
+//! `GET /v1/jobs/{id}/model.inp`: the job as an Abaqus/CalculiX input deck
+//! (`src/peer/inp.rs`), for a job in any state: the deck needs only the
+//! stored parameters. Query `element` (C3D8I, C3D8, C3D8R), `procedure`
+//! (static, dynamic), `field_output` (true, false) as `spp export-inp`.
+
+use super::jobs::find;
+use super::{ApiError, AppState};
+use crate::params::JobParams;
+use crate::peer::inp::{job_deck, DeckOptions, ElementType, ExportError, Procedure};
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Path, Query, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeckQuery {
+    element: Option<ElementType>,
+    procedure: Option<Procedure>,
+    field_output: Option<bool>,
+}
+
+pub async fn job_model(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    query: Result<Query<DeckQuery>, QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(q) = query.map_err(|e| ApiError::unprocessable("bad_query", e.body_text()))?;
+    let job = find(&state, &id).await?;
+    let params: JobParams = serde_json::from_str(&job.params).map_err(ApiError::internal)?;
+    let defaults = DeckOptions::default();
+    let options = DeckOptions {
+        element: q.element.unwrap_or(defaults.element),
+        procedure: q.procedure.unwrap_or(defaults.procedure),
+        field_output: q.field_output.unwrap_or(defaults.field_output),
+    };
+    // Meshing is CPU work: off the async runtime.
+    let deck = tokio::task::spawn_blocking(move || job_deck(&params, &options))
+        .await
+        .map_err(ApiError::internal)?
+        .map_err(|e| match e {
+            e @ ExportError::NotExportable { .. } => {
+                ApiError::unprocessable("not_exportable", format!("job {}: {e}", job.id))
+            }
+            e => ApiError::internal(e),
+        })?;
+    let headers = [
+        (
+            header::CONTENT_TYPE,
+            "text/plain; charset=utf-8".to_string(),
+        ),
+        (
+            header::CONTENT_DISPOSITION,
+            format!("attachment; filename=\"spp-job-{}.inp\"", job.id),
+        ),
+    ];
+    Ok((headers, deck).into_response())
+}
