@@ -47,16 +47,23 @@ mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 
 load() { cut -d' ' -f1-3 /proc/loadavg | sed 's/ /, /g'; }
-now() { date +%s.%N; }
-elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 
-# run_ccx NAME: runs $OUT/NAME.inp; prints "status seconds load".
+# timed FILE CMD...: runs CMD, writes "wall cpu" seconds (cpu = user +
+# system of CMD and its children) to FILE; CMD's own output as redirected.
+timed() {
+  local file=$1 status=0
+  shift
+  /usr/bin/time -f '%e %U %S' -o "$file.raw" "$@" || status=$?
+  awk '{ printf "%.1f %.1f", $1, $2 + $3 }' "$file.raw" >"$file"
+  return $status
+}
+
+# run_ccx NAME: runs $OUT/NAME.inp; prints "status|wall|cpu|load".
 run_ccx() {
-  local name=$1 l t0 t1 status
+  local name=$1 l status
   l=$(load)
-  t0=$(now)
-  (cd "$OUT" && OMP_NUM_THREADS=2 CCX_NPROC_EQUATION_SOLVER=2 nice -n 10 "$CCX" -i "$name" >"$name.log" 2>&1) || true
-  t1=$(now)
+  (cd "$OUT" && OMP_NUM_THREADS=2 CCX_NPROC_EQUATION_SOLVER=2 \
+    timed "$name.time" nice -n 10 "$CCX" -i "$name" >"$name.log" 2>&1) || true
   if grep -q '\*ERROR' "$OUT/$name.log"; then
     status="error: $(grep -m1 -A1 '\*ERROR' "$OUT/$name.log" | tr -s ' \n' ' ' | cut -c1-120)"
   elif grep -q 'Job finished' "$OUT/$name.log"; then
@@ -64,13 +71,15 @@ run_ccx() {
   else
     status="stopped without 'Job finished'"
   fi
-  echo "$status|$(elapsed "$t0" "$t1")|$l"
+  read -r wall cpu <"$OUT/$name.time"
+  echo "$status|$wall|$cpu|$l"
 }
 
-# Increments and last driver u CalculiX printed (from the .dat).
+# Increments, last driver u, and F_s, F_n there, as CalculiX printed them.
 dat_summary() {
-  awk '/displacements \(vx,vy,vz\) for set DRIVER/ { getline; getline; n++; u = $3 }
-       END { printf "%d|%.3f", n, u }' "$1"
+  awk '/total force \(fx,fy,fz\) for set TOP_DRIVEN/ { getline; getline; fs = $2; fn = -$3 }
+       /displacements \(vx,vy,vz\) for set DRIVER/ { getline; getline; n++; u = $3 }
+       END { printf "%d|%.3f|%.4f|%.4f", n, u, fs, fn }' "$1"
 }
 
 if [ "$mode" = check ]; then
@@ -80,22 +89,23 @@ if [ "$mode" = check ]; then
   {
     echo "CalculiX $(dpkg-query -W -f='${Version}' calculix-ccx 2>/dev/null || echo '?') on the exported deck: element $ELEMENT, $PROCEDURE, mesh 0.75 mm, substrate 2 mm, u_max $u_max mm"
     echo
-    echo "| l_x | H_c (mm) | tip contact | CalculiX | increments | last u (mm) | wall time (s) | load average |"
-    echo "|---|---|---|---|---|---|---|---|"
+    echo "| l_x | H_c (mm) | tip contact | CalculiX | increments | last u (mm) | F_s, F_n there (N) | wall time (s) | load average |"
+    echo "|---|---|---|---|---|---|---|---|---|"
   } >"$table"
   cases=()
   for lx in 1 0.75 0.5; do for hc in 4.8 2.8 0.8; do cases+=("$lx $hc no"); done; done
   cases+=("1 4.8 yes")
   for c in "${cases[@]}"; do
     read -r lx hc tip <<<"$c"
-    name="check-lx$lx-hc$hc$([ "$tip" = yes ] && echo -tip)"
+    name="check-lx$lx-hc$hc"
+    if [ "$tip" = yes ]; then name+=-tip; fi
     flags=(--lx "$lx" --hc "$hc" --mesh-size 0.75 --substrate-element 2 --u-max "$u_max"
            --element "$ELEMENT" --procedure "$PROCEDURE" --no-field-output)
-    [ "$tip" = yes ] && flags+=(--tip-contact)
+    if [ "$tip" = yes ]; then flags+=(--tip-contact); fi
     "$spp" export-inp "${flags[@]}" "$@" --out "$OUT/$name.inp" >/dev/null
-    IFS='|' read -r status secs l <<<"$(run_ccx "$name")"
-    IFS='|' read -r n u <<<"$(dat_summary "$OUT/$name.dat")"
-    echo "| $lx | $hc | $tip | $status | $n | $u | $secs | $l |" | tee -a "$table"
+    IFS='|' read -r status secs _ l <<<"$(run_ccx "$name")"
+    IFS='|' read -r n u fs fn <<<"$(dat_summary "$OUT/$name.dat")"
+    echo "| $lx | $hc | $tip | $status | $n | $u | $fs, $fn | $secs | $l |" | tee -a "$table"
   done
   echo "wrote $table"
   exit 0
@@ -105,20 +115,19 @@ fi
 name=peer
 "$spp" export-inp "$@" --element "$ELEMENT" --procedure "$PROCEDURE" --out "$OUT/$name.inp" | tee "$OUT/export.txt"
 echo "CalculiX ($ELEMENT, $PROCEDURE) on $OUT/$name.inp ..." >&2
-IFS='|' read -r ccx_status ccx_secs ccx_load <<<"$(run_ccx "$name")"
-IFS='|' read -r ccx_n ccx_u <<<"$(dat_summary "$OUT/$name.dat")"
-echo "CalculiX: $ccx_status, $ccx_n increments to u = $ccx_u mm, $ccx_secs s (load $ccx_load)" >&2
+IFS='|' read -r ccx_status ccx_secs ccx_cpu ccx_load <<<"$(run_ccx "$name")"
+IFS='|' read -r ccx_n ccx_u _ _ <<<"$(dat_summary "$OUT/$name.dat")"
+echo "CalculiX: $ccx_status, $ccx_n increments to u = $ccx_u mm, $ccx_secs s, CPU $ccx_cpu s (load $ccx_load)" >&2
 echo "spp simulate ..." >&2
 spp_load=$(load)
-t0=$(now)
-"$spp" simulate "$@" --threads 2 --out "$OUT/spp.h5" 2>"$OUT/spp.log" >"$OUT/spp.txt"
-t1=$(now)
-spp_secs=$(elapsed "$t0" "$t1")
+timed "$OUT/spp.time" "$spp" simulate "$@" --threads 2 --out "$OUT/spp.h5" 2>"$OUT/spp.log" >"$OUT/spp.txt"
+read -r spp_secs spp_cpu <"$OUT/spp.time"
 echo "spp: $(grep -E '^(increments|wall)' "$OUT/spp.txt" | tr '\n' ' ') (load $spp_load)" >&2
 {
   "$spp" peer-compare --spp "$OUT/spp.h5" --dat "$OUT/$name.dat" \
     --title "spp $* against CalculiX ($ELEMENT, $PROCEDURE)" \
     --spp-seconds "$spp_secs" --peer-seconds "$ccx_secs" \
+    --spp-cpu-seconds "$spp_cpu" --peer-cpu-seconds "$ccx_cpu" \
     --spp-load "$spp_load" --peer-load "$ccx_load" --svg "$OUT/curves.svg"
   echo
   echo "CalculiX: $ccx_status; $ccx_n increments, last u = $ccx_u mm."

@@ -27,6 +27,12 @@ pub struct PeerCompareArgs {
     /// CalculiX's wall time (s).
     #[arg(long)]
     pub peer_seconds: Option<f64>,
+    /// spp's CPU time, user + system (s).
+    #[arg(long)]
+    pub spp_cpu_seconds: Option<f64>,
+    /// CalculiX's CPU time, user + system (s).
+    #[arg(long)]
+    pub peer_cpu_seconds: Option<f64>,
     /// Load averages when spp started.
     #[arg(long, default_value = "")]
     pub spp_load: String,
@@ -56,8 +62,9 @@ pub fn run(args: PeerCompareArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", args.dat.display()))?;
     let peer = Curve::new(&p.u, &p.shear_force, &p.normal_force);
     let c = compare(&spp, &peer);
-    let timing = |seconds, load: &str| Timing {
+    let timing = |seconds, cpu_seconds, load: &str| Timing {
         seconds,
+        cpu_seconds,
         load: load.to_string(),
     };
     print!(
@@ -65,8 +72,8 @@ pub fn run(args: PeerCompareArgs) -> anyhow::Result<()> {
         markdown(
             &args.title,
             &c,
-            &timing(args.spp_seconds, &args.spp_load),
-            &timing(args.peer_seconds, &args.peer_load),
+            &timing(args.spp_seconds, args.spp_cpu_seconds, &args.spp_load),
+            &timing(args.peer_seconds, args.peer_cpu_seconds, &args.peer_load),
             "CalculiX",
         )
     );

@@ -7,7 +7,9 @@
 //! yet) added in front. The RMS difference of F over [u_a, u_b] (the common
 //! range: from 0 to the smaller last u) is sqrt(1/(u_b - u_a) int (F_peer -
 //! F_spp)^2 du), evaluated on `SAMPLES` equally spaced points, and reported
-//! as a percentage of spp's peak of that force. Forces in N.
+//! as a percentage of spp's peak of that force on the common range. Peaks
+//! are given on the common range (the fair comparison when one code stopped
+//! early, at a snap it could not pass) and over each whole run. Forces in N.
 
 use std::fmt::Write;
 
@@ -67,6 +69,22 @@ impl Curve {
         (v, self.u[i])
     }
 
+    /// The curve up to `u_end` (the last point interpolated there).
+    pub fn up_to(&self, u_end: f64) -> Curve {
+        let n = self.u.partition_point(|&v| v < u_end);
+        let mut c = Curve {
+            u: self.u[..n].to_vec(),
+            shear_force: self.shear_force[..n].to_vec(),
+            normal_force: self.normal_force[..n].to_vec(),
+        };
+        if n < self.u.len() && u_end > 0.0 {
+            c.u.push(u_end);
+            c.shear_force.push(self.at(&self.shear_force, u_end));
+            c.normal_force.push(self.at(&self.normal_force, u_end));
+        }
+        c
+    }
+
     pub fn stats(&self) -> CurveStats {
         let (peak_shear_force, u_at_peak_shear) = self.peak(&self.shear_force);
         let (peak_normal_force, u_at_peak_normal) = self.peak(&self.normal_force);
@@ -95,15 +113,20 @@ pub struct CurveStats {
 /// spp against the peer code on the common range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Comparison {
+    /// Whole curves.
     pub spp: CurveStats,
     pub peer: CurveStats,
+    /// The curves on the common range only (the fair peaks when one code
+    /// stopped early, e.g. at a snap it could not pass).
+    pub spp_common: CurveStats,
+    pub peer_common: CurveStats,
     /// Common range of u (mm).
     pub u_common: (f64, f64),
     /// RMS difference of F_s, % of spp's peak F_s.
     pub rms_shear_percent: f64,
     /// RMS difference of F_n, % of spp's peak F_n.
     pub rms_normal_percent: f64,
-    /// (peer - spp) / spp of the peak F_s, %.
+    /// (peer - spp) / spp of the peak F_s on the common range, %.
     pub peak_shear_difference_percent: f64,
 }
 
@@ -122,10 +145,12 @@ pub fn compare(spp: &Curve, peer: &Curve) -> Comparison {
             .sum();
         (sum / SAMPLES as f64).sqrt()
     };
-    let (s, p) = (spp.stats(), peer.stats());
+    let (s, p) = (spp.up_to(b).stats(), peer.up_to(b).stats());
     Comparison {
-        spp: s,
-        peer: p,
+        spp: spp.stats(),
+        peer: peer.stats(),
+        spp_common: s,
+        peer_common: p,
         u_common: (a, b),
         rms_shear_percent: 100.0 * rms(&spp.shear_force, &peer.shear_force) / s.peak_shear_force,
         rms_normal_percent: 100.0 * rms(&spp.normal_force, &peer.normal_force)
@@ -135,11 +160,14 @@ pub fn compare(spp: &Curve, peer: &Curve) -> Comparison {
     }
 }
 
-/// Wall time and machine load of one run.
+/// Wall time, CPU time and machine load of one run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Timing {
     /// Wall time (s); None if not measured.
     pub seconds: Option<f64>,
+    /// CPU time, user + system (s); None if not measured. Less disturbed
+    /// than the wall time by other work on a shared machine.
+    pub cpu_seconds: Option<f64>,
     /// Load averages when the run started, as `uptime` prints them.
     pub load: String,
 }
@@ -160,31 +188,45 @@ pub fn markdown(
     let _ = writeln!(o, "### {title}\n");
     let _ = writeln!(o, "| | spp | {peer_name} | difference |");
     let _ = writeln!(o, "|---|---|---|---|");
+    let pct = |p: f64, s: f64| 100.0 * (p - s) / s;
+    let (sc, pc) = (&c.spp_common, &c.peer_common);
     let _ = writeln!(
         o,
-        "| peak shear force F_s (N) | {:.4} | {:.4} | {:+.1}% |",
-        c.spp.peak_shear_force, c.peer.peak_shear_force, c.peak_shear_difference_percent
+        "| peak F_s on the common range (N) | {:.4} | {:.4} | {:+.1}% |",
+        sc.peak_shear_force, pc.peak_shear_force, c.peak_shear_difference_percent
     );
     let _ = writeln!(
         o,
-        "| u at peak F_s (mm) | {:.3} | {:.3} | {:+.3} mm |",
+        "| u at that peak (mm) | {:.3} | {:.3} | {:+.3} mm |",
+        sc.u_at_peak_shear,
+        pc.u_at_peak_shear,
+        pc.u_at_peak_shear - sc.u_at_peak_shear
+    );
+    let _ = writeln!(
+        o,
+        "| peak F_n on the common range (N) | {:.4} | {:.4} | {:+.1}% |",
+        sc.peak_normal_force,
+        pc.peak_normal_force,
+        pct(pc.peak_normal_force, sc.peak_normal_force)
+    );
+    let _ = writeln!(
+        o,
+        "| u at that peak (mm) | {:.3} | {:.3} | {:+.3} mm |",
+        sc.u_at_peak_normal,
+        pc.u_at_peak_normal,
+        pc.u_at_peak_normal - sc.u_at_peak_normal
+    );
+    let _ = writeln!(
+        o,
+        "| peak F_s, F_n of the whole run (N) at u (mm) | {:.4} at {:.3}, {:.4} at {:.3} | {:.4} at {:.3}, {:.4} at {:.3} | |",
+        c.spp.peak_shear_force,
         c.spp.u_at_peak_shear,
-        c.peer.u_at_peak_shear,
-        c.peer.u_at_peak_shear - c.spp.u_at_peak_shear
-    );
-    let _ = writeln!(
-        o,
-        "| peak normal force F_n (N) | {:.4} | {:.4} | {:+.1}% |",
         c.spp.peak_normal_force,
-        c.peer.peak_normal_force,
-        100.0 * (c.peer.peak_normal_force - c.spp.peak_normal_force) / c.spp.peak_normal_force
-    );
-    let _ = writeln!(
-        o,
-        "| u at peak F_n (mm) | {:.3} | {:.3} | {:+.3} mm |",
         c.spp.u_at_peak_normal,
-        c.peer.u_at_peak_normal,
-        c.peer.u_at_peak_normal - c.spp.u_at_peak_normal
+        c.peer.peak_shear_force,
+        c.peer.u_at_peak_shear,
+        c.peer.peak_normal_force,
+        c.peer.u_at_peak_normal
     );
     let _ = writeln!(
         o,
@@ -201,15 +243,23 @@ pub fn markdown(
         "| RMS difference of F_n on the same range | | | {:.1}% of spp's peak |",
         c.rms_normal_percent
     );
-    let ratio = match (spp.seconds, peer.seconds) {
+    let ratio = |s: Option<f64>, p: Option<f64>| match (s, p) {
         (Some(s), Some(p)) if s > 0.0 => format!("{peer_name} / spp = {:.2}", p / s),
         _ => "-".into(),
     };
     let _ = writeln!(
         o,
-        "| wall time (s), 2 threads | {} | {} | {ratio} |",
+        "| wall time (s), 2 threads | {} | {} | {} |",
         opt(spp.seconds, 1),
-        opt(peer.seconds, 1)
+        opt(peer.seconds, 1),
+        ratio(spp.seconds, peer.seconds)
+    );
+    let _ = writeln!(
+        o,
+        "| CPU time, user + system (s) | {} | {} | {} |",
+        opt(spp.cpu_seconds, 1),
+        opt(peer.cpu_seconds, 1),
+        ratio(spp.cpu_seconds, peer.cpu_seconds)
     );
     let _ = writeln!(
         o,
@@ -242,7 +292,9 @@ mod tests {
         assert_eq!(c.u_common, (0.0, 2.0));
         assert!((c.spp.peak_shear_force - 0.2).abs() < 1e-15);
         assert_eq!(c.spp.u_at_peak_shear, 2.0);
-        assert!((c.peak_shear_difference_percent - 50.0).abs() < 1e-9);
+        // On the common range the peaks agree; the peer's run went further.
+        assert!(c.peak_shear_difference_percent.abs() < 1e-9);
+        assert!((c.peer.peak_shear_force - 0.3).abs() < 1e-15);
     }
 
     #[test]
@@ -254,6 +306,21 @@ mod tests {
         let expected = 100.0 * 0.01 / 3f64.sqrt() / 0.1;
         assert!((c.rms_shear_percent - expected).abs() < 2e-3, "{c:?}");
         assert!((c.rms_normal_percent - expected).abs() < 2e-3);
+    }
+
+    #[test]
+    fn peaks_on_the_common_range_leave_out_what_only_one_code_reached() {
+        // spp goes on to u = 2 with a spike at 1.5; the peer stops at 1.
+        let spp = Curve::new(&[0.5, 1.0, 1.5, 2.0], &[1.0, 2.0, 9.0, 0.0], &[1.0; 4]);
+        let peer = Curve::new(&[0.5, 1.0], &[1.1, 2.2], &[1.0, 1.0]);
+        let c = compare(&spp, &peer);
+        assert_eq!(c.spp.peak_shear_force, 9.0);
+        assert_eq!(c.spp_common.peak_shear_force, 2.0);
+        assert_eq!(c.spp_common.u_at_peak_shear, 1.0);
+        assert!((c.peak_shear_difference_percent - 10.0).abs() < 1e-9);
+        let cut = spp.up_to(1.25);
+        assert_eq!(cut.u, vec![0.0, 0.5, 1.0, 1.25]);
+        assert_eq!(cut.shear_force[3], 5.5);
     }
 
     #[test]
@@ -271,6 +338,7 @@ mod tests {
         let c = compare(&line(0.1, 10, 1.0), &line(0.1, 10, 1.0));
         let t = |s| Timing {
             seconds: s,
+            cpu_seconds: None,
             load: "1.00, 1.00, 1.00".into(),
         };
         let md = markdown("x", &c, &t(Some(10.0)), &t(Some(25.0)), "CalculiX");
