@@ -25,6 +25,8 @@ enum Command {
     ExportInp(cli::export_inp::ExportInpArgs),
     /// Compare spp's result file with CalculiX's .dat of the exported deck.
     PeerCompare(cli::peer_compare::PeerCompareArgs),
+    /// Element check: spp's locking cantilever in spp and in CalculiX (C3D8, C3D8I, C3D8R).
+    PeerLocking(cli::peer_locking::PeerLockingArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
@@ -38,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         Command::Simulate(args) => cli::simulate::run(args),
         Command::ExportInp(args) => cli::export_inp::run(args),
         Command::PeerCompare(args) => cli::peer_compare::run(args),
+        Command::PeerLocking(args) => cli::peer_locking::run(args),
         Command::Serve(args) => cli::serve::run(args),
     }
 }

@@ -6,5 +6,6 @@ pub mod geometry;
 pub mod job_args;
 pub mod mesh;
 pub mod peer_compare;
+pub mod peer_locking;
 pub mod serve;
 pub mod simulate;

@@ -214,6 +214,31 @@ fn interaction(out: &mut String, name: &str, penalty_normal: f64, mu: f64, stick
     }
 }
 
+/// `*NODE` (set `NALL`) and one `*ELEMENT` block of type `element` per body
+/// id present (`ELSET=BODY<id>`), numbers 1-based.
+pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) {
+    let _ = writeln!(o, "*NODE, NSET=NALL");
+    for (i, p) in mesh.nodes.iter().enumerate() {
+        let _ = writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2]);
+    }
+    let bodies: std::collections::BTreeSet<u8> = mesh.element_body.iter().copied().collect();
+    for body in bodies {
+        let _ = writeln!(o, "*ELEMENT, TYPE={}, ELSET=BODY{body}", element.keyword());
+        for (e, conn) in mesh.elements.iter().enumerate() {
+            if mesh.element_body[e] == body {
+                let nodes: Vec<String> = conn.iter().map(|n| (n + 1).to_string()).collect();
+                let _ = writeln!(o, "{}, {}", e + 1, nodes.join(", "));
+            }
+        }
+    }
+}
+
+/// Writes `ids` (0-based) as the 1-based data lines of `*NSET, NSET=name`.
+pub fn write_node_set(o: &mut String, name: &str, ids: &[usize]) {
+    let _ = writeln!(o, "*NSET, NSET={name}");
+    id_lines(o, ids.iter().copied());
+}
+
 /// The deck for `mesh` (an SPP mesh with its named sets) under `spp`.
 pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) -> String {
     let mut o = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
@@ -249,20 +274,7 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         mesh.n_elements()
     );
 
-    let _ = writeln!(o, "*NODE, NSET=NALL");
-    for (i, p) in mesh.nodes.iter().enumerate() {
-        let _ = writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2]);
-    }
-    let element = options.element.keyword();
-    for body in 0..=1u8 {
-        let _ = writeln!(o, "*ELEMENT, TYPE={element}, ELSET=BODY{body}");
-        for (e, conn) in mesh.elements.iter().enumerate() {
-            if mesh.element_body[e] == body {
-                let nodes: Vec<String> = conn.iter().map(|n| (n + 1).to_string()).collect();
-                let _ = writeln!(o, "{}, {}", e + 1, nodes.join(", "));
-            }
-        }
-    }
+    write_mesh(&mut o, mesh, options.element);
     let _ = writeln!(o, "*ELSET, ELSET=EALL");
     let _ = writeln!(o, "BODY0, BODY1");
 
@@ -272,8 +284,7 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         ("TOP_DRIVEN", driven),
         ("DRIVER", &driven[..driven.len().min(1)]),
     ] {
-        let _ = writeln!(o, "*NSET, NSET={name}");
-        id_lines(&mut o, nodes.iter().copied());
+        write_node_set(&mut o, name, nodes);
     }
 
     let pillar = |i: u8| -> Vec<Face> {
