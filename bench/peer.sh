@@ -14,6 +14,10 @@
 #       short driver travel (default u_max = 1 mm: a few increments past first
 #       contact at u = 0.1 mm), plus H_c = 4.8 with tip contact, and reports
 #       per deck whether CalculiX read it and finished without errors.
+#   bench/peer.sh locking
+#       The element check: spp's locking cantilever (SPEC 7) in spp (mean
+#       dilatation, plain hex8) and CalculiX (C3D8, C3D8I, C3D8R), same mesh,
+#       against Timoshenko (spp peer-locking); table in $OUT/table.md.
 #
 # Environment: OUT (default bench/peer-out/<mode>-<time>), ELEMENT (C3D8I),
 # PROCEDURE (static), CCX (ccx). CalculiX runs under nice -n 10 with
@@ -25,8 +29,8 @@ root=$(pwd)
 mode=${1:-}
 [ $# -gt 0 ] && shift
 case "$mode" in
-  compare|check) ;;
-  *) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
+  compare|check|locking) ;;
+  *) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
 esac
 
 CCX=${CCX:-ccx}
@@ -81,6 +85,11 @@ dat_summary() {
        /displacements \(vx,vy,vz\) for set DRIVER/ { getline; getline; n++; u = $3 }
        END { printf "%d|%.3f|%.4f|%.4f", n, u, fs, fn }' "$1"
 }
+
+if [ "$mode" = locking ]; then
+  "$spp" peer-locking --dir "$OUT" --ccx "$CCX" | tee "$OUT/table.md"
+  exit 0
+fi
 
 if [ "$mode" = check ]; then
   u_max=1.0
