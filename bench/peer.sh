@@ -58,7 +58,8 @@ timed() {
   local file=$1 status=0
   shift
   /usr/bin/time -f '%e %U %S' -o "$file.raw" "$@" || status=$?
-  awk '{ printf "%.1f %.1f", $1, $2 + $3 }' "$file.raw" >"$file"
+  # The last line (time puts "Command exited with non-zero status" first).
+  tail -n 1 "$file.raw" | awk '{ printf "%.1f %.1f\n", $1, $2 + $3 }' >"$file"
   return $status
 }
 
