@@ -117,6 +117,16 @@ pub struct PeerHistory {
     pub fixed_reaction: Vec<[f64; 3]>,
 }
 
+/// What one increment printed: time, RF totals of the driven and the fixed
+/// set, u_y of the driver node.
+#[derive(Clone, Copy, Default)]
+struct Printed {
+    time: f64,
+    driven: Option<[f64; 3]>,
+    fixed: Option<[f64; 3]>,
+    u: Option<f64>,
+}
+
 fn three(values: &[f64]) -> Option<[f64; 3]> {
     let n = values.len();
     (n >= 3).then(|| [values[n - 3], values[n - 2], values[n - 1]])
@@ -131,12 +141,12 @@ pub fn peer_history(
     driver: &str,
 ) -> Result<PeerHistory, DatError> {
     // Keyed by the time's bits: one entry per printed increment.
-    let mut by_time: BTreeMap<u64, (f64, Option<[f64; 3]>, Option<[f64; 3]>, Option<f64>)> =
-        BTreeMap::new();
+    let mut by_time: BTreeMap<u64, Printed> = BTreeMap::new();
     for b in blocks {
-        let entry = by_time
-            .entry(b.time.to_bits())
-            .or_insert((b.time, None, None, None));
+        let entry = by_time.entry(b.time.to_bits()).or_insert(Printed {
+            time: b.time,
+            ..Printed::default()
+        });
         let first = b.rows.first().map(|r| r.as_slice()).unwrap_or(&[]);
         let short = |what| DatError::Short {
             what,
@@ -144,23 +154,23 @@ pub fn peer_history(
             time: b.time,
         };
         if b.what == "total force" && b.set == driven {
-            entry.1 = Some(three(first).ok_or_else(|| short("total force"))?);
+            entry.driven = Some(three(first).ok_or_else(|| short("total force"))?);
         } else if b.what == "total force" && b.set == fixed {
-            entry.2 = Some(three(first).ok_or_else(|| short("total force"))?);
+            entry.fixed = Some(three(first).ok_or_else(|| short("total force"))?);
         } else if b.what == "displacements" && b.set == driver {
-            entry.3 = Some(three(first).ok_or_else(|| short("displacements"))?[1]);
+            entry.u = Some(three(first).ok_or_else(|| short("displacements"))?[1]);
         }
     }
     let mut h = PeerHistory::default();
-    for (time, rf, fixed_rf, u) in by_time.into_values() {
-        let (Some(rf), Some(u)) = (rf, u) else {
+    for p in by_time.into_values() {
+        let (Some(rf), Some(u)) = (p.driven, p.u) else {
             continue;
         };
-        h.time.push(time);
+        h.time.push(p.time);
         h.u.push(u);
         h.shear_force.push(rf[1]);
         h.normal_force.push(-rf[2]);
-        if let Some(f) = fixed_rf {
+        if let Some(f) = p.fixed {
             h.fixed_reaction.push(f);
         }
     }
