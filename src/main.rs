@@ -21,6 +21,12 @@ enum Command {
     Mesh(cli::mesh::MeshArgs),
     /// Run one SPP simulation to separation.
     Simulate(cli::simulate::SimulateArgs),
+    /// Write the job of `simulate` (same flags) as an Abaqus/CalculiX input deck.
+    ExportInp(cli::export_inp::ExportInpArgs),
+    /// Compare spp's result file with CalculiX's .dat of the exported deck.
+    PeerCompare(cli::peer_compare::PeerCompareArgs),
+    /// Element check: spp's locking cantilever in spp and in CalculiX (C3D8, C3D8I, C3D8R).
+    PeerLocking(cli::peer_locking::PeerLockingArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
@@ -32,6 +38,9 @@ fn main() -> anyhow::Result<()> {
         Command::Mesh(args) => cli::mesh::run(args),
         Command::BenchNewton(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
+        Command::ExportInp(args) => cli::export_inp::run(args),
+        Command::PeerCompare(args) => cli::peer_compare::run(args),
+        Command::PeerLocking(args) => cli::peer_locking::run(args),
         Command::Serve(args) => cli::serve::run(args),
     }
 }
