@@ -1,6 +1,7 @@
 //! Verification of the solver core against the analytic references of
 //! `SPEC.md` section 7. One test binary, one module per reference.
 
+mod adhesion;
 mod common;
 mod contact_tangent;
 mod coulomb;
@@ -10,4 +11,6 @@ mod mindlin;
 mod newton;
 mod patch;
 mod pillar;
+mod shear_strength;
+mod tip_contact;
 mod uniaxial;
