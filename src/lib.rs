@@ -4,6 +4,7 @@
 pub mod cli;
 pub mod config;
 pub mod http;
+pub mod measured;
 pub mod params;
 pub mod plot;
 pub mod queue;

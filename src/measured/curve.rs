@@ -1,0 +1,283 @@
+//! Preparing force curves for comparison (SPEC 1 and 8), the same way for
+//! measured and simulated runs:
+//!
+//! - Origin alignment, the paper's: a straight line F_s = k (u - u0) is
+//!   fitted by least squares to the initial rise (the samples between
+//!   RISE_LOW and RISE_HIGH of the peak shear force, before the peak) and
+//!   the displacement is shifted by u0, so the fit passes through zero. k
+//!   (N/mm) is the small-u slope.
+//! - Resampling onto a common grid u = 0, h, 2h, ...: the mean of the
+//!   samples within h/2 of a grid point, or linear interpolation where
+//!   there are none; grid points outside the samples are absent.
+//! - Masking stick-slip jumps near the peak: a drop of the shear force
+//!   between neighbouring samples larger than JUMP_NOISE times the noise
+//!   (estimated from second differences) and JUMP_PEAK of the peak, where
+//!   the force is above NEAR_PEAK of the peak, and after which the force
+//!   regains RECOVERY of the drop (measured to the lowest force after it),
+//!   is masked from the drop to the recovery. A drop without recovery is the snap, not
+//!   stick-slip, and stays.
+
+/// Window of the initial rise, as fractions of the peak shear force.
+pub const RISE_LOW: f64 = 0.1;
+pub const RISE_HIGH: f64 = 0.4;
+/// Jump detection thresholds (see the module docs).
+pub const JUMP_NOISE: f64 = 6.0;
+pub const JUMP_PEAK: f64 = 0.03;
+pub const NEAR_PEAK: f64 = 0.7;
+pub const RECOVERY: f64 = 0.9;
+
+/// Why a curve cannot be aligned.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CurveError {
+    #[error("the shear force never rises above zero")]
+    NoRise,
+    #[error("only {0} samples in the initial rise (10% to 40% of the peak); at least 3 needed")]
+    ShortRise(usize),
+}
+
+/// The straight-line fit of the initial rise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiseFit {
+    /// Slope k (N/mm).
+    pub slope: f64,
+    /// Displacement where the fitted line crosses zero (mm).
+    pub origin: f64,
+    /// Samples in the fit.
+    pub samples: usize,
+}
+
+/// Fits the initial rise of `shear` against `u` (see the module docs).
+pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
+    let (k_peak, peak) = shear
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    if peak <= 0.0 {
+        return Err(CurveError::NoRise);
+    }
+    // From the last sample below the window's start before the peak, so a
+    // noisy early excursion above RISE_LOW does not start the window.
+    let start = (0..k_peak)
+        .rev()
+        .find(|&i| shear[i] < RISE_LOW * peak)
+        .map_or(0, |i| i + 1);
+    let idx: Vec<usize> = (start..=k_peak)
+        .take_while(|&i| shear[i] <= RISE_HIGH * peak || i == start)
+        .filter(|&i| shear[i] >= RISE_LOW * peak)
+        .collect();
+    if idx.len() < 3 {
+        return Err(CurveError::ShortRise(idx.len()));
+    }
+    let n = idx.len() as f64;
+    let (mx, my) = idx
+        .iter()
+        .fold((0.0, 0.0), |a, &i| (a.0 + u[i] / n, a.1 + shear[i] / n));
+    let (sxy, sxx) = idx.iter().fold((0.0, 0.0), |a, &i| {
+        (
+            a.0 + (u[i] - mx) * (shear[i] - my),
+            a.1 + (u[i] - mx).powi(2),
+        )
+    });
+    let slope = sxy / sxx;
+    if !(slope > 0.0) {
+        return Err(CurveError::NoRise);
+    }
+    Ok(RiseFit {
+        slope,
+        origin: mx - my / slope,
+        samples: idx.len(),
+    })
+}
+
+/// Resamples `y(x)` (x non-decreasing) at `grid`; None outside the data.
+pub fn resample(x: &[f64], y: &[f64], grid: &[f64]) -> Vec<Option<f64>> {
+    let h = if grid.len() > 1 {
+        grid[1] - grid[0]
+    } else {
+        f64::INFINITY
+    };
+    grid.iter()
+        .map(|&g| {
+            if x.is_empty() || g < x[0] || g > x[x.len() - 1] {
+                return None;
+            }
+            let lo = x.partition_point(|&v| v < g - 0.5 * h);
+            let hi = x.partition_point(|&v| v <= g + 0.5 * h);
+            if hi > lo {
+                return Some(y[lo..hi].iter().sum::<f64>() / (hi - lo) as f64);
+            }
+            let i = x.partition_point(|&v| v < g).clamp(1, x.len() - 1);
+            let f = if x[i] > x[i - 1] {
+                (g - x[i - 1]) / (x[i] - x[i - 1])
+            } else {
+                0.0
+            };
+            Some(y[i - 1] + f * (y[i] - y[i - 1]))
+        })
+        .collect()
+}
+
+/// Noise level of `y`: 1.4826 median |second difference| / sqrt(6) (for
+/// white noise of standard deviation s the second difference has 6 s^2).
+pub fn noise_level(y: &[f64]) -> f64 {
+    if y.len() < 3 {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = y
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    1.4826 * d[d.len() / 2] / 6f64.sqrt()
+}
+
+/// Displacement intervals [from, to] of stick-slip jumps (module docs).
+pub fn stick_slip_jumps(u: &[f64], shear: &[f64]) -> Vec<(f64, f64)> {
+    let peak = shear.iter().copied().fold(f64::MIN, f64::max);
+    if peak <= 0.0 {
+        return Vec::new();
+    }
+    let threshold = (JUMP_NOISE * noise_level(shear)).max(JUMP_PEAK * peak);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut i = 1;
+    while i < shear.len() {
+        let before = shear[i - 1];
+        if before >= NEAR_PEAK * peak && before - shear[i] > threshold {
+            // Recovered once the force has regained RECOVERY of the drop
+            // (measured to the lowest force after it).
+            let mut low = shear[i];
+            let recovered = (i..shear.len()).find(|&j| {
+                low = low.min(shear[j]);
+                shear[j] >= before - (1.0 - RECOVERY) * (before - low)
+            });
+            if let Some(j) = recovered {
+                out.push((u[i - 1], u[j]));
+                i = j;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+/// A curve ready for comparison: aligned and resampled, with its mask.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedCurve {
+    pub fit: RiseFit,
+    /// Shear and normal force on the grid (None outside the data).
+    pub shear: Vec<Option<f64>>,
+    pub normal: Vec<Option<f64>>,
+    /// Grid points inside a stick-slip jump (excluded from residuals).
+    pub masked: Vec<bool>,
+    /// The jumps found, in aligned displacement.
+    pub jumps: Vec<(f64, f64)>,
+}
+
+/// Aligns `(u, shear, normal)` by its rise fit, resamples it onto `grid`
+/// and masks its stick-slip jumps.
+pub fn prepare(
+    u: &[f64],
+    shear: &[f64],
+    normal: &[f64],
+    grid: &[f64],
+) -> Result<PreparedCurve, CurveError> {
+    let fit = fit_rise(u, shear)?;
+    let aligned: Vec<f64> = u.iter().map(|v| v - fit.origin).collect();
+    let jumps = stick_slip_jumps(&aligned, shear);
+    let masked = grid
+        .iter()
+        .map(|g| jumps.iter().any(|&(a, b)| *g >= a && *g <= b))
+        .collect();
+    Ok(PreparedCurve {
+        fit,
+        shear: resample(&aligned, shear, grid),
+        normal: resample(&aligned, normal, grid),
+        masked,
+        jumps,
+    })
+}
+
+/// The grid 0, h, 2h, ... up to `end`.
+pub fn grid(h: f64, end: f64) -> Vec<f64> {
+    let n = (end / h).floor().max(0.0) as usize;
+    (0..=n).map(|i| i as f64 * h).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-noise in [-1, 1].
+    fn wiggle(i: usize) -> f64 {
+        ((i as f64 * 12.9898).sin() * 43758.5453).rem_euclid(1.0) * 2.0 - 1.0
+    }
+
+    /// A rise k (u - u0) that bends over to a plateau after u0 + 2.
+    fn curve(u0: f64, n: usize, noise: f64) -> (Vec<f64>, Vec<f64>) {
+        let u: Vec<f64> = (0..n).map(|i| 0.05 * i as f64).collect();
+        let f = u
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let s = (v - u0).max(0.0);
+                0.2 * s.min(2.0) + 0.02 * (s - 2.0).max(0.0) + noise * wiggle(i)
+            })
+            .collect();
+        (u, f)
+    }
+
+    // The rise of a noiseless ramp is linear: slope and origin exact to
+    // round-off; with noise of 1% of the peak (16 samples), within 3%.
+    #[test]
+    fn rise_fit_finds_slope_and_origin() {
+        let (u, f) = curve(1.3, 200, 0.0);
+        let fit = fit_rise(&u, &f).unwrap();
+        assert!((fit.slope - 0.2).abs() < 1e-12 && (fit.origin - 1.3).abs() < 1e-12);
+        let (u, f) = curve(1.3, 200, 0.0045);
+        let fit = fit_rise(&u, &f).unwrap();
+        assert!((fit.slope / 0.2 - 1.0).abs() < 0.03, "{fit:?}");
+        assert!((fit.origin - 1.3).abs() < 0.03, "{fit:?}");
+        assert_eq!(fit_rise(&u, &vec![-1.0; u.len()]), Err(CurveError::NoRise));
+    }
+
+    // Averaging in bins for dense data, interpolation for sparse data.
+    #[test]
+    fn resampling_averages_or_interpolates() {
+        let x = [0.0, 0.1, 0.2, 1.0, 2.0];
+        let y = [1.0, 2.0, 3.0, 4.0, 6.0];
+        let r = resample(&x, &y, &grid(0.5, 2.5));
+        // Bins of width 0.5: three samples at 0, none at 0.5 (0.3 / 0.8 of the
+        // way from 0.2 to 1.0), one at 1.0, none at 1.5, one at 2.0.
+        assert_eq!(r[0], Some(2.0));
+        assert!((r[1].unwrap() - 3.375).abs() < 1e-12);
+        assert_eq!(
+            (r[2], r[3], r[4], r[5]),
+            (Some(4.0), Some(5.0), Some(6.0), None)
+        );
+    }
+
+    // A 10% drop near the peak that recovers is masked; the snap (a drop that
+    // never recovers) and noise are not.
+    #[test]
+    fn stick_slip_jumps_are_masked_and_the_snap_is_not() {
+        let (u, mut f) = curve(0.5, 120, 0.002);
+        f[100] -= 0.04;
+        f[101] -= 0.02;
+        let n = f.len();
+        f.extend((0..20).map(|i| 0.45 * (1.0 - i as f64 / 20.0)));
+        let u: Vec<f64> = u
+            .into_iter()
+            .chain((0..20).map(|i| 6.0 + 0.05 * i as f64))
+            .collect();
+        let jumps = stick_slip_jumps(&u, &f);
+        assert_eq!(jumps.len(), 1, "{jumps:?}");
+        assert_eq!(jumps[0].0, u[99]);
+        assert!(jumps[0].1 >= u[101] && jumps[0].1 < u[n]);
+        let g = grid(0.05, 6.5);
+        let p = prepare(&u, &f, &f, &g).unwrap();
+        assert!(p.masked.iter().filter(|&&m| m).count() >= 2);
+        assert!((p.fit.origin - 0.5).abs() < 0.02, "{:?}", p.fit);
+    }
+}
