@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod discrepancy;
 pub mod http;
 pub mod measured;
 pub mod params;

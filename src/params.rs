@@ -39,7 +39,19 @@ pub struct JobParams {
     pub shear_strength: f64,
     /// Contact of each pillar tip with the opposite substrate.
     pub tip_contact: bool,
+    /// Finish at the first increment past the snap's onset (kinetic energy
+    /// above [`SNAP_KINETIC_ENERGY`]), before the slow dynamic snap: for
+    /// runs that only need the quasi-static part (the discrepancy workflow,
+    /// `spp synth`). Omitted from the JSON when false, so the content hashes
+    /// of jobs without it are those of earlier versions.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub stop_at_snap: bool,
 }
+
+/// Kinetic energy (N mm) that marks the onset of the snap: quasi-static
+/// increments stay below 1e-7 (measured, coarse mesh, l_x = 1), a snap
+/// reaches about 0.2.
+pub const SNAP_KINETIC_ENERGY: f64 = 1e-6;
 
 impl Default for JobParams {
     fn default() -> Self {
@@ -58,6 +70,7 @@ impl Default for JobParams {
             adhesion_range: 0.05,
             shear_strength: 0.0,
             tip_contact: false,
+            stop_at_snap: false,
         }
     }
 }

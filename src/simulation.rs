@@ -3,7 +3,7 @@
 //! name and renamed when complete). Shared by `spp simulate` and the
 //! service's workers.
 
-use crate::params::JobParams;
+use crate::params::{JobParams, SNAP_KINETIC_ENERGY};
 use crate::results::writer::ResultWriter;
 use anyhow::Context;
 use spp_solver::nonlinear::{Control, IncrementReport};
@@ -37,6 +37,7 @@ pub fn run_simulation(
     let mut writer: Option<ResultWriter> = None;
     let mut write_error: Option<anyhow::Error> = None;
     let json = params.to_json();
+    let u_end = spp.u_max();
     let run = run_spp(&spp, |rec, problem, report| {
         if let Some(o) = output {
             let w = match writer.as_mut() {
@@ -49,7 +50,19 @@ pub fn run_simulation(
                 return Control::Cancel;
             }
         }
-        on_increment(rec, report)
+        match on_increment(rec, report) {
+            // At u_max the run is complete: finish rather than let the driver
+            // try a last step of the round-off left in the load factor
+            // (1 - 1e-16), which can fail (measured at l_z = 1 with tip
+            // contact: inertia over a 1e-9 step).
+            Control::Continue if rec.u >= u_end * (1.0 - 1e-12) => Control::Finish,
+            Control::Continue
+                if params.stop_at_snap && rec.kinetic_energy > SNAP_KINETIC_ENERGY =>
+            {
+                Control::Finish
+            }
+            verdict => verdict,
+        }
     });
     if let Some(e) = write_error {
         return Err(e.context("writing the result file"));

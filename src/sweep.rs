@@ -81,7 +81,11 @@ const MAX_REPORTED: usize = 50;
 
 fn known_fields() -> Map<String, Value> {
     match serde_json::to_value(JobParams::default()) {
-        Ok(Value::Object(m)) => m,
+        Ok(Value::Object(mut m)) => {
+            // Left out of the JSON when false (see `JobParams::stop_at_snap`).
+            m.insert("stop_at_snap".into(), Value::Bool(false));
+            m
+        }
         _ => unreachable!("JobParams serializes to an object"),
     }
 }

@@ -53,6 +53,9 @@ pub struct SimulateArgs {
     /// Contact between each pillar tip and the opposite substrate.
     #[arg(long)]
     pub tip_contact: bool,
+    /// Finish at the onset of the snap (the quasi-static part only).
+    #[arg(long)]
+    pub stop_at_snap: bool,
     /// Solver threads.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -85,6 +88,7 @@ impl SimulateArgs {
             adhesion_range: self.adhesion_range,
             shear_strength: self.shear_strength,
             tip_contact: self.tip_contact,
+            stop_at_snap: self.stop_at_snap,
         }
     }
 }

@@ -2,8 +2,8 @@
 //! measured and simulated runs:
 //!
 //! - Origin alignment, the paper's: a straight line F_s = k (u - u0) is
-//!   fitted by least squares to the initial rise (the samples between
-//!   RISE_LOW and RISE_HIGH of the peak shear force, before the peak) and
+//!   fitted to the initial rise (between RISE_LOW and RISE_HIGH of the
+//!   peak shear force, before the peak; see [`fit_rise`]) and
 //!   the displacement is shifted by u0, so the fit passes through zero. k
 //!   (N/mm) is the small-u slope.
 //! - Resampling onto a common grid u = 0, h, 2h, ...: the mean of the
@@ -31,7 +31,7 @@ pub const RECOVERY: f64 = 0.9;
 pub enum CurveError {
     #[error("the shear force never rises above zero")]
     NoRise,
-    #[error("only {0} samples in the initial rise (10% to 40% of the peak); at least 3 needed")]
+    #[error("the initial rise (10% to 40% of the peak) is not resolved: {0} samples in it")]
     ShortRise(usize),
 }
 
@@ -46,9 +46,29 @@ pub struct RiseFit {
     pub samples: usize,
 }
 
+/// Moving average over 2k + 1 samples (fewer at the ends).
+fn smooth(y: &[f64], k: usize) -> Vec<f64> {
+    (0..y.len())
+        .map(|i| {
+            let (lo, hi) = (i.saturating_sub(k), (i + k + 1).min(y.len()));
+            y[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
+        })
+        .collect()
+}
+
 /// Fits the initial rise of `shear` against `u` (see the module docs).
+///
+/// The window is chosen on a moving average (over about 1% of the
+/// samples), in displacement: from the last crossing of RISE_LOW of the
+/// peak before the first crossing of RISE_HIGH, to that crossing. Choosing
+/// it on the raw forces would bias the slope (selecting on the noisy
+/// variable truncates its noise). With at least five samples in it the
+/// line is a least-squares fit of the raw samples; with fewer (a sparse,
+/// noiseless simulated curve) it is the line through the two crossings,
+/// interpolated linearly.
 pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
-    let (k_peak, peak) = shear
+    let smooth = smooth(shear, shear.len() / 200);
+    let (k_peak, peak) = smooth
         .iter()
         .copied()
         .enumerate()
@@ -56,36 +76,50 @@ pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
     if peak <= 0.0 {
         return Err(CurveError::NoRise);
     }
-    // From the last sample below the window's start before the peak, so a
-    // noisy early excursion above RISE_LOW does not start the window.
-    let start = (0..k_peak)
+    let (low, high) = (RISE_LOW * peak, RISE_HIGH * peak);
+    let end = (0..=k_peak).find(|&i| smooth[i] >= high).unwrap_or(k_peak);
+    let start = (0..end)
         .rev()
-        .find(|&i| shear[i] < RISE_LOW * peak)
+        .find(|&i| smooth[i] < low)
         .map_or(0, |i| i + 1);
-    let idx: Vec<usize> = (start..=k_peak)
-        .take_while(|&i| shear[i] <= RISE_HIGH * peak || i == start)
-        .filter(|&i| shear[i] >= RISE_LOW * peak)
-        .collect();
-    if idx.len() < 3 {
+    let idx: Vec<usize> = (start..end).collect();
+    if idx.len() >= 5 {
+        let n = idx.len() as f64;
+        let (mx, my) = idx
+            .iter()
+            .fold((0.0, 0.0), |a, &i| (a.0 + u[i] / n, a.1 + shear[i] / n));
+        let (sxy, sxx) = idx.iter().fold((0.0, 0.0), |a, &i| {
+            (
+                a.0 + (u[i] - mx) * (shear[i] - my),
+                a.1 + (u[i] - mx).powi(2),
+            )
+        });
+        let slope = sxy / sxx;
+        if !(slope > 0.0) {
+            return Err(CurveError::NoRise);
+        }
+        return Ok(RiseFit {
+            slope,
+            origin: mx - my / slope,
+            samples: idx.len(),
+        });
+    }
+    if start == 0 || end <= start.saturating_sub(1) {
         return Err(CurveError::ShortRise(idx.len()));
     }
-    let n = idx.len() as f64;
-    let (mx, my) = idx
-        .iter()
-        .fold((0.0, 0.0), |a, &i| (a.0 + u[i] / n, a.1 + shear[i] / n));
-    let (sxy, sxx) = idx.iter().fold((0.0, 0.0), |a, &i| {
-        (
-            a.0 + (u[i] - mx) * (shear[i] - my),
-            a.1 + (u[i] - mx).powi(2),
-        )
-    });
-    let slope = sxy / sxx;
-    if !(slope > 0.0) {
-        return Err(CurveError::NoRise);
+    // Crossings by linear interpolation between neighbouring samples.
+    let cross = |i: usize, level: f64| {
+        let (a, b) = (smooth[i - 1], smooth[i]);
+        u[i - 1] + (level - a) / (b - a) * (u[i] - u[i - 1])
+    };
+    let (u_low, u_high) = (cross(start, low), cross(end, high));
+    if !(u_high > u_low) {
+        return Err(CurveError::ShortRise(idx.len()));
     }
+    let slope = (high - low) / (u_high - u_low);
     Ok(RiseFit {
         slope,
-        origin: mx - my / slope,
+        origin: u_low - low / slope,
         samples: idx.len(),
     })
 }

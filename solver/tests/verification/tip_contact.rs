@@ -15,10 +15,10 @@ use spp_solver::mesh::SppGeometry;
 use spp_solver::nonlinear::Control;
 use spp_solver::spp::{run_spp, SppParams};
 
-/// Driver travel (mm): the pillars touch at u = 0.1 mm and have bent
-/// enough by 3 mm for the tips' rotation to press them into the substrate
-/// at l_z = 1 (measured: see the printed figures).
-const U_MAX: f64 = 3.0;
+/// Driver travel (mm): the pillars touch at u = 0.1 mm; at l_z = 1 the
+/// tip-substrate contact adds the most normal force near u = 1 mm
+/// (measured to 3 mm: +120% at u = 0.65, +20% at 1.05, +14% at 3).
+const U_MAX: f64 = 2.0;
 
 /// Per increment: (u, shear force, normal force, tip-substrate contact
 /// points, tip-substrate normal force).
@@ -47,7 +47,14 @@ fn run(hc: f64, tip_contact: bool) -> Vec<(f64, f64, f64, usize, f64)> {
             force += res.contact_normal_force();
         }
         rows.push((r.u, r.shear_force(), r.normal_force(), points, force));
-        Control::Continue
+        // Finish at U_MAX: the driver would otherwise try a last step of the
+        // round-off left in the load factor (1 - 1e-16), which fails at
+        // l_z = 1 with tip contact (inertia over a 1e-9 step).
+        if r.u >= U_MAX - 1e-9 {
+            Control::Finish
+        } else {
+            Control::Continue
+        }
     })
     .expect("the run converges");
     rows
@@ -95,40 +102,38 @@ fn tip_substrate_contact_changes_nothing_below_lz_09_and_adds_force_at_lz_1() {
     );
     let high_off = run(l, false);
     let high_on = run(l, true);
-    let (last_off, last_on) = (high_off.last().unwrap(), high_on.last().unwrap());
-    let first_touch = high_on.iter().find(|r| r.3 > 0).map(|r| r.0);
-    eprintln!(
-        "tip contact, l_z = 1: at u = {:.2} mm F_s {:.4e} -> {:.4e} N ({:+.1}%), F_n {:.4e} -> \
-         {:.4e} N ({:+.1}%); tip-substrate normal force {:.4e} N on {} points, first at u = \
-         {first_touch:?} mm; {:.1} s",
-        last_on.0,
-        last_off.1,
-        last_on.1,
-        100.0 * (last_on.1 / last_off.1 - 1.0),
-        last_off.2,
-        last_on.2,
-        100.0 * (last_on.2 / last_off.2 - 1.0),
-        last_on.4,
-        last_on.3,
-        t.elapsed().as_secs_f64()
-    );
+    let peak_normal = high_off.iter().map(|r| r.2).fold(0.0, f64::max);
+    // Largest added normal force (at equal u, interpolated) over the peak
+    // normal force without tip contact, and where.
+    let (u_added, added) = high_on
+        .iter()
+        .map(|r| (r.0, (r.2 - at(&high_off, r.0, 2)) / peak_normal))
+        .fold((0.0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    let most_points = high_on.iter().map(|r| r.3).max().unwrap_or(0);
     for (a, b) in high_off.iter().zip(&high_on) {
         eprintln!(
-            "  l_z = 1: u {:.3} F_s {:.4e} / {:.4e} N, F_n {:.4e} / {:.4e} N, tip points {}",
-            a.0, a.1, b.1, a.2, b.2, b.3
+            "  l_z = 1: u {:.3} F_s {:.4e} / {:.4e} N, F_n {:.4e} / {:.4e} N (off / on), tip \
+             points {}, tip normal force {:.3e} N",
+            a.0, a.1, b.1, a.2, b.2, b.3, b.4
         );
     }
+    eprintln!(
+        "tip contact, l_z = 1: largest added F_n {:.1}% of the peak F_n ({peak_normal:.4e} N) at \
+         u = {u_added:.2} mm; at most {most_points} tip-substrate points in contact; {:.1} s",
+        100.0 * added,
+        t.elapsed().as_secs_f64()
+    );
     // No tip-substrate point ever presses at l_z = 0.9; the pillar forces
     // are the same to the Newton tolerance (1e-7 of the force scale, and
     // the inexact GMRES solves' 1e-4 of the correction): 1e-4 of the peak.
     assert_eq!(low_points, 0);
     assert!(ds < 1e-4 && dn < 1e-4, "l_z = 0.9 changed: {ds}, {dn}");
-    // At l_z = 1 the tips press into the substrates and the driver needs
-    // more force: at least 2% more shear or normal force by U_MAX.
+    // At l_z = 1 the tips press on the substrates and the substrates are
+    // pushed apart harder: the normal force grows by more than 5% of its
+    // peak (measured: about 20% near u = 1 mm).
+    assert!(most_points > 0, "no tip-substrate contact at l_z = 1");
     assert!(
-        last_on.3 > 0 && last_on.4 > 0.0,
-        "no tip-substrate contact at l_z = 1"
+        added > 0.05,
+        "tip contact added only {added} of the peak normal force"
     );
-    let added = (last_on.1 / last_off.1).max(last_on.2 / last_off.2) - 1.0;
-    assert!(added > 0.02, "tip contact added only {added} at l_z = 1");
 }

@@ -1,0 +1,23 @@
+//! The discrepancy workflow (issue 5): where simulation and measurement
+//! disagree, which missing effect explains it, and how much the gap
+//! shrinks with it. [`observed`] prepares the measured runs, [`surface`]
+//! is the fitting engine, [`workflow`] the steps, [`report`] the output,
+//! [`model`] the trait behind which the simulations run and [`service`]
+//! its implementation on the service's queue and pool; [`synth`] writes
+//! measured-like files from simulations.
+
+pub mod model;
+pub mod observed;
+pub mod report;
+pub mod service;
+pub mod surface;
+pub mod synth;
+pub mod workflow;
+
+#[cfg(test)]
+mod tests;
+
+pub use model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
+pub use observed::{observe, Observed};
+pub use report::Report;
+pub use workflow::{run, Settings};

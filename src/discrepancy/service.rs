@@ -1,0 +1,261 @@
+//! The workflow's simulations on the service's machinery: a batch of
+//! requests becomes one sweep (explicit cases) in the SQLite queue; jobs
+//! whose content hash matches a finished job reuse its result; the worker
+//! pool runs the rest (`cores` at once, one solver thread each); the
+//! histories are read back from the HDF5 result files.
+//!
+//! [`QueueModel`] only submits and waits, so it works beside a running
+//! `spp serve` (the HTTP route) as well as with the in-process pool of
+//! [`LocalService`] (`spp discrepancy`, `spp synth`). Its methods block:
+//! call them from a blocking thread, never on the async runtime.
+
+use super::model::{ForceModel, Request, SimCurve};
+use crate::config::Settings;
+use crate::params::JobParams;
+use crate::queue::store::{self, NewSweep};
+use crate::queue::{JobState, SqliteQueue};
+use crate::results::reader::read_history;
+use crate::startup::open_database;
+use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
+use anyhow::Context;
+use sha2::{Digest, Sha256};
+use sqlx::SqlitePool;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::runtime::Handle;
+use tokio::sync::watch;
+
+/// Progress callback: (fraction of the workflow done, what it is doing).
+pub type ProgressFn = Box<dyn FnMut(f64, &str) + Send>;
+
+/// Runs requests as sweeps through the queue and pool.
+pub struct QueueModel {
+    pub db: SqlitePool,
+    pub results_dir: PathBuf,
+    pub runtime: Handle,
+    /// Wakes the pool at a submission (None: it polls).
+    pub wake: Option<Arc<PoolHandle>>,
+    /// Element size in the pillars (mm) and largest substrate element (mm).
+    pub mesh_size: f64,
+    pub substrate_element: f64,
+    /// Sweep names: `<name>-<batch number>`.
+    pub name: String,
+    pub progress: Option<ProgressFn>,
+    /// Jobs submitted and jobs that reused an earlier result.
+    pub jobs: usize,
+    pub reused: usize,
+    /// Wall time spent waiting for batches (s).
+    pub wait_seconds: f64,
+    batches: usize,
+}
+
+impl QueueModel {
+    pub fn new(
+        db: SqlitePool,
+        results_dir: PathBuf,
+        runtime: Handle,
+        mesh: (f64, f64),
+        name: &str,
+    ) -> QueueModel {
+        QueueModel {
+            db,
+            results_dir,
+            runtime,
+            wake: None,
+            mesh_size: mesh.0,
+            substrate_element: mesh.1,
+            name: name.to_string(),
+            progress: None,
+            jobs: 0,
+            reused: 0,
+            wait_seconds: 0.0,
+            batches: 0,
+        }
+    }
+
+    /// The job of one request: its configuration and model point on this
+    /// model's mesh, to its travel, finishing at the snap's onset.
+    pub fn job(&self, r: &Request) -> JobParams {
+        JobParams {
+            lx: r.config.lx,
+            hc: r.config.hc,
+            pillar_height: r.config.pillar_height,
+            mu: r.point.mu,
+            shear_modulus: r.point.shear_modulus,
+            mesh_size: self.mesh_size,
+            substrate_element: self.substrate_element,
+            u_max: Some(r.u_max),
+            adhesion_work: (r.point.adhesion_work > 0.0).then_some(r.point.adhesion_work),
+            shear_strength: r.point.shear_strength,
+            tip_contact: r.point.tip_contact,
+            stop_at_snap: true,
+            ..JobParams::default()
+        }
+    }
+}
+
+impl ForceModel for QueueModel {
+    fn evaluate(&mut self, requests: &[Request]) -> anyhow::Result<Vec<SimCurve>> {
+        if requests.is_empty() {
+            return Ok(Vec::new());
+        }
+        let jobs: Vec<JobParams> = requests.iter().map(|r| self.job(r)).collect();
+        for j in &jobs {
+            if let Err(errors) = j.validate() {
+                let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
+                anyhow::bail!("a workflow job is invalid: {}", text.join("; "));
+            }
+        }
+        self.batches += 1;
+        let name = format!("{}-{}", self.name, self.batches);
+        let spec = serde_json::json!({ "name": name, "cases": jobs }).to_string();
+        let new = NewSweep {
+            name,
+            request_hash: format!("{:x}", Sha256::digest(spec.as_bytes())),
+            spec_json: spec,
+            idempotency_key: None,
+            jobs,
+        };
+        let t = Instant::now();
+        let submitted = self
+            .runtime
+            .block_on(store::submit(&self.db, new))
+            .context("submitting the workflow's sweep")?;
+        if let Some(w) = &self.wake {
+            w.wake.notify_waiters();
+        }
+        let rows = loop {
+            let rows = self
+                .runtime
+                .block_on(store::sweep_jobs(&self.db, submitted.sweep_id))?;
+            if let Some(bad) = rows
+                .iter()
+                .find(|r| matches!(r.state(), JobState::Failed | JobState::Cancelled))
+            {
+                anyhow::bail!(
+                    "workflow job {} ({}) {}: {}",
+                    bad.id,
+                    bad.params,
+                    bad.state,
+                    bad.error.as_deref().unwrap_or("no error recorded")
+                );
+            }
+            if rows.iter().all(|r| r.state() == JobState::Succeeded) {
+                break rows;
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        };
+        self.wait_seconds += t.elapsed().as_secs_f64();
+        self.jobs += rows.len();
+        self.reused += rows.iter().filter(|r| r.reused_from.is_some()).count();
+        rows.iter()
+            .map(|row| {
+                let file = row
+                    .result_file
+                    .as_deref()
+                    .with_context(|| format!("job {} succeeded without a result file", row.id))?;
+                let h = read_history(&self.results_dir.join(file))?;
+                let col = |name: &str| {
+                    h.column(name)
+                        .map(<[f64]>::to_vec)
+                        .with_context(|| format!("job {}: no history column {name}", row.id))
+                };
+                Ok(SimCurve {
+                    u: col("u")?,
+                    shear: col("shear_force")?,
+                    normal: col("normal_force")?,
+                })
+            })
+            .collect()
+    }
+
+    fn progress(&mut self, fraction: f64, stage: &str) {
+        if let Some(p) = self.progress.as_mut() {
+            p(fraction, stage);
+        }
+    }
+}
+
+/// A data directory with the queue and an in-process worker pool, like
+/// `spp serve` without HTTP: for the command-line workflow.
+pub struct LocalService {
+    pub db: SqlitePool,
+    pub settings: Settings,
+    pub handle: Arc<PoolHandle>,
+    stop: watch::Sender<bool>,
+    _abort: watch::Sender<bool>,
+    pool: tokio::task::JoinHandle<()>,
+    _lock: std::fs::File,
+}
+
+impl LocalService {
+    /// Opens (creating) `settings.data_dir` and starts `settings.cores`
+    /// pool slots on the current runtime.
+    pub async fn start(settings: Settings) -> anyhow::Result<LocalService> {
+        for dir in [settings.results_dir(), settings.tmp_dir()] {
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let lock_path = settings.data_dir.join("spp.lock");
+        let lock = std::fs::File::create(&lock_path)
+            .with_context(|| format!("creating {}", lock_path.display()))?;
+        lock.try_lock().map_err(|_| {
+            anyhow::anyhow!(
+                "another process (`spp serve`?) is using {}; pass another --data-dir",
+                settings.data_dir.display()
+            )
+        })?;
+        let db = open_database(&settings).await?;
+        let worker = format!("local:{}:discrepancy", std::process::id());
+        let queue = SqliteQueue::new(db.clone());
+        queue.reap(settings.lease_timeout, true, &worker).await?;
+        let handle = Arc::new(PoolHandle::default());
+        let (stop, stop_rx) = watch::channel(false);
+        let (abort, abort_rx) = watch::channel(false);
+        let pool = tokio::spawn(worker::run_pool(
+            queue,
+            PoolSettings {
+                cores: settings.cores,
+                results_dir: settings.results_dir(),
+                progress_interval: settings.progress_interval,
+                poll_interval: Duration::from_millis(250),
+                frame_stride: settings.frame_stride,
+                worker,
+            },
+            handle.clone(),
+            Shutdown {
+                stop_claiming: stop_rx,
+                abort_running: abort_rx,
+            },
+        ));
+        Ok(LocalService {
+            db,
+            settings,
+            handle,
+            stop,
+            _abort: abort,
+            pool,
+            _lock: lock,
+        })
+    }
+
+    /// A model on this service with the given mesh.
+    pub fn model(&self, mesh: (f64, f64), name: &str) -> QueueModel {
+        let mut m = QueueModel::new(
+            self.db.clone(),
+            self.settings.results_dir(),
+            Handle::current(),
+            mesh,
+            name,
+        );
+        m.wake = Some(self.handle.clone());
+        m
+    }
+
+    /// Stops claiming and waits for running jobs.
+    pub async fn stop(self) {
+        let _ = self.stop.send(true);
+        let _ = self.pool.await;
+        self.db.close().await;
+    }
+}

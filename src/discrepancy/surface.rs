@@ -1,0 +1,323 @@
+//! The fitting engine: predictions on a small grid of model parameters,
+//! interpolated between the grid's nodes, compared with the observations.
+//!
+//! - A node is one parameter set (mu and, for a candidate effect, its
+//!   parameter p), simulated once per configuration at the reference shear
+//!   modulus G_ref. Its curves are aligned like the measured ones.
+//! - G: without adhesion the quasi-static forces scale exactly with G at
+//!   fixed K/G and penalty/E (the penalty is a multiple of E / s), and with
+//!   adhesion or tau0 they do so at fixed W / G and tau0 / G. So each node's
+//!   curves are scaled by s = G / G_ref, s the mean over the l_x = 1 runs
+//!   of (measured small-u slope) / (simulated small-u slope): G comes from
+//!   the small-u slope at l_x = 1, one value for all configurations, with
+//!   no extra runs; the node's physical W and tau0 are s times its own.
+//! - Between nodes the scaled predictions are interpolated point by point
+//!   with Lagrange polynomials in mu and in p (quadratic on three nodes).
+//! - The misfit is the sum of squares of (measured - predicted) shear and
+//!   normal force over the grid points where both exist and no stick-slip
+//!   jump is masked; the gap is sqrt(SSE / sum of measured forces^2), the
+//!   RMS force residual over the RMS force.
+//! - The optimum is found by a search on a fine grid (mu steps of 1/200
+//!   of the node span, p steps of 1/100) and refined by halving the steps
+//!   around the best point five times.
+
+use super::observed::{Observed, Phase};
+use crate::measured::curve::prepare;
+use crate::measured::PreparedCurve;
+
+/// The prediction of one node for every configuration, already scaled.
+#[derive(Clone, Debug)]
+pub struct Node {
+    /// Scale s = G / G_ref of this node.
+    pub scale: f64,
+    /// Per configuration: shear and normal force on the configuration's grid.
+    pub shear: Vec<Vec<Option<f64>>>,
+    pub normal: Vec<Vec<Option<f64>>>,
+    /// Per configuration: the rise-fit slope of the simulated curve (N/mm),
+    /// before scaling.
+    pub slopes: Vec<f64>,
+}
+
+/// Scale s of `curves` against `obs`: the mean over l_x = 1 runs (all runs
+/// when there is none) of measured slope / simulated slope; and the ratios.
+pub fn slope_scale(obs: &[Observed], curves: &[PreparedCurve]) -> (f64, Vec<f64>) {
+    let ratios = |all: bool| -> Vec<f64> {
+        obs.iter()
+            .zip(curves)
+            .filter(|(o, _)| all || (o.config.lx - 1.0).abs() < 1e-9)
+            .map(|(o, c)| o.curve.fit.slope / c.fit.slope)
+            .collect()
+    };
+    let mut r = ratios(false);
+    if r.is_empty() {
+        r = ratios(true);
+    }
+    (r.iter().sum::<f64>() / r.len() as f64, r)
+}
+
+impl Node {
+    /// The node from simulated histories (one per configuration, in the
+    /// order of `obs`); fails when a simulated curve cannot be aligned.
+    pub fn new(obs: &[Observed], sims: &[super::model::SimCurve]) -> anyhow::Result<Node> {
+        let mut curves = Vec::with_capacity(obs.len());
+        for (o, s) in obs.iter().zip(sims) {
+            let c = prepare(&s.u, &s.shear, &s.normal, &o.grid).map_err(|e| {
+                anyhow::anyhow!("the simulated curve for {} cannot be aligned: {e}", o.name)
+            })?;
+            curves.push(c);
+        }
+        let (scale, _) = slope_scale(obs, &curves);
+        let scaled = |v: &[Option<f64>]| v.iter().map(|x| x.map(|y| scale * y)).collect();
+        Ok(Node {
+            scale,
+            shear: curves.iter().map(|c| scaled(&c.shear)).collect(),
+            normal: curves.iter().map(|c| scaled(&c.normal)).collect(),
+            slopes: curves.iter().map(|c| c.fit.slope).collect(),
+        })
+    }
+}
+
+/// Lagrange weights of `nodes` at `x`.
+pub fn lagrange(nodes: &[f64], x: f64) -> Vec<f64> {
+    (0..nodes.len())
+        .map(|j| {
+            (0..nodes.len())
+                .filter(|&k| k != j)
+                .map(|k| (x - nodes[k]) / (nodes[j] - nodes[k]))
+                .product()
+        })
+        .collect()
+}
+
+/// Predictions on a grid of nodes: `mu` x `p` (p has one node for the
+/// baseline and for a switch). `nodes[i][j]` is at (mu[i], p[j]).
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub mu: Vec<f64>,
+    pub p: Vec<f64>,
+    pub nodes: Vec<Vec<Node>>,
+}
+
+/// A prediction for every configuration: (shear, normal) per grid point.
+pub type Prediction = Vec<(Vec<Option<f64>>, Vec<Option<f64>>)>;
+
+/// Misfit of a prediction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Misfit {
+    /// Sum of squared residuals (N^2).
+    pub sse: f64,
+    /// Sum of squared measured forces at the same points (N^2).
+    pub norm: f64,
+    /// Residuals counted.
+    pub n: usize,
+}
+
+impl Misfit {
+    /// RMS force residual over RMS force.
+    pub fn gap(&self) -> f64 {
+        if self.norm > 0.0 {
+            (self.sse / self.norm).sqrt()
+        } else {
+            f64::NAN
+        }
+    }
+
+    fn add(&mut self, measured: Option<f64>, predicted: Option<f64>) {
+        if let (Some(m), Some(p)) = (measured, predicted) {
+            self.sse += (m - p).powi(2);
+            self.norm += m * m;
+            self.n += 1;
+        }
+    }
+}
+
+impl std::ops::Add for Misfit {
+    type Output = Misfit;
+    fn add(self, o: Misfit) -> Misfit {
+        Misfit {
+            sse: self.sse + o.sse,
+            norm: self.norm + o.norm,
+            n: self.n + o.n,
+        }
+    }
+}
+
+/// Misfit of configuration `c` of `pred`, over the points where `keep`
+/// holds (and no jump is masked).
+pub fn misfit_where(
+    obs: &Observed,
+    shear: &[Option<f64>],
+    normal: &[Option<f64>],
+    keep: impl Fn(usize) -> bool,
+) -> Misfit {
+    let mut m = Misfit::default();
+    for i in 0..obs.grid.len() {
+        if obs.curve.masked[i] || !keep(i) {
+            continue;
+        }
+        m.add(obs.curve.shear[i], shear[i]);
+        m.add(obs.curve.normal[i], normal[i]);
+    }
+    m
+}
+
+/// Per configuration misfits of `pred`.
+pub fn misfits(obs: &[Observed], pred: &[(Vec<Option<f64>>, Vec<Option<f64>>)]) -> Vec<Misfit> {
+    obs.iter()
+        .zip(pred)
+        .map(|(o, (s, n))| misfit_where(o, s, n, |_| true))
+        .collect()
+}
+
+/// Per configuration and phase: RMS residual in the phase over the RMS
+/// measured force of the whole configuration (None for an empty phase).
+pub fn phase_residuals(obs: &[Observed], pred: &Prediction) -> Vec<[Option<f64>; 4]> {
+    obs.iter()
+        .zip(pred)
+        .map(|(o, (s, n))| {
+            let all = misfit_where(o, s, n, |_| true);
+            let rms_force = (all.norm / all.n.max(1) as f64).sqrt();
+            Phase::ALL.map(|ph| {
+                let m = misfit_where(o, s, n, |i| o.phase[i] == ph);
+                (m.n > 0).then(|| (m.sse / m.n as f64).sqrt() / rms_force)
+            })
+        })
+        .collect()
+}
+
+impl Surface {
+    /// Prediction at (mu, p), interpolated.
+    pub fn predict(&self, mu: f64, p: f64) -> Prediction {
+        let wm = lagrange(&self.mu, mu);
+        let wp = lagrange(&self.p, p);
+        let n_config = self.nodes[0][0].shear.len();
+        (0..n_config)
+            .map(|c| {
+                let combine = |field: fn(&Node) -> &Vec<Vec<Option<f64>>>| {
+                    let len = field(&self.nodes[0][0])[c].len();
+                    (0..len)
+                        .map(|k| {
+                            let mut sum = 0.0;
+                            for (i, row) in self.nodes.iter().enumerate() {
+                                for (j, node) in row.iter().enumerate() {
+                                    sum += wm[i] * wp[j] * field(node)[c][k]?;
+                                }
+                            }
+                            Some(sum)
+                        })
+                        .collect::<Vec<_>>()
+                };
+                (combine(|n| &n.shear), combine(|n| &n.normal))
+            })
+            .collect()
+    }
+
+    /// Scale s = G / G_ref at (mu, p), interpolated.
+    pub fn scale(&self, mu: f64, p: f64) -> f64 {
+        let (wm, wp) = (lagrange(&self.mu, mu), lagrange(&self.p, p));
+        let mut s = 0.0;
+        for (i, row) in self.nodes.iter().enumerate() {
+            for (j, node) in row.iter().enumerate() {
+                s += wm[i] * wp[j] * node.scale;
+            }
+        }
+        s
+    }
+
+    fn bounds(v: &[f64]) -> (f64, f64) {
+        (v[0], v[v.len() - 1])
+    }
+
+    /// The (mu, p) minimising `objective` over the surface's box, with the
+    /// objective's value there.
+    pub fn minimise(&self, objective: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
+        let (m0, m1) = Self::bounds(&self.mu);
+        let (p0, p1) = Self::bounds(&self.p);
+        let (nm, np) = (200, if p1 > p0 { 100 } else { 0 });
+        let mut best = (m0, p0, f64::INFINITY);
+        for i in 0..=nm {
+            for j in 0..=np {
+                let mu = m0 + (m1 - m0) * i as f64 / nm as f64;
+                let p = if np > 0 {
+                    p0 + (p1 - p0) * j as f64 / np as f64
+                } else {
+                    p0
+                };
+                let f = objective(mu, p);
+                if f < best.2 {
+                    best = (mu, p, f);
+                }
+            }
+        }
+        let (mut hm, mut hp) = ((m1 - m0) / nm as f64, (p1 - p0) / np.max(1) as f64);
+        for _ in 0..5 {
+            hm *= 0.5;
+            hp *= 0.5;
+            let centre = best;
+            for di in -2..=2 {
+                for dj in -2..=2 {
+                    let mu = (centre.0 + hm * di as f64).clamp(m0, m1);
+                    let p = (centre.1 + hp * dj as f64).clamp(p0, p1);
+                    let f = objective(mu, p);
+                    if f < best.2 {
+                        best = (mu, p, f);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Total misfit at (mu, p).
+    pub fn misfit(&self, obs: &[Observed], mu: f64, p: f64) -> Misfit {
+        misfits(obs, &self.predict(mu, p))
+            .into_iter()
+            .fold(Misfit::default(), |a, b| a + b)
+    }
+
+    /// Standard errors of (mu, p) at the optimum from the curvature of the
+    /// SSE: cov = 2 sigma^2 H^-1 with sigma^2 = SSE / (n - k). The grid
+    /// points' residuals are correlated along each curve, so these are
+    /// lower bounds.
+    pub fn standard_errors(&self, obs: &[Observed], mu: f64, p: f64, k: usize) -> (f64, f64) {
+        let f = |a: f64, b: f64| self.misfit(obs, a, b).sse;
+        let m = self.misfit(obs, mu, p);
+        let sigma2 = m.sse / (m.n.saturating_sub(k)).max(1) as f64;
+        let hm = 0.01 * (self.mu[self.mu.len() - 1] - self.mu[0]);
+        let hp = 0.01 * (self.p[self.p.len() - 1] - self.p[0]);
+        let f0 = f(mu, p);
+        let hmm = (f(mu + hm, p) - 2.0 * f0 + f(mu - hm, p)) / (hm * hm);
+        if hp <= 0.0 {
+            return ((2.0 * sigma2 / hmm).sqrt(), f64::NAN);
+        }
+        let hpp = (f(mu, p + hp) - 2.0 * f0 + f(mu, p - hp)) / (hp * hp);
+        let hmp = (f(mu + hm, p + hp) - f(mu + hm, p - hp) - f(mu - hm, p + hp)
+            + f(mu - hm, p - hp))
+            / (4.0 * hm * hp);
+        let det = hmm * hpp - hmp * hmp;
+        if !(det > 0.0) {
+            return (f64::NAN, f64::NAN);
+        }
+        (
+            (2.0 * sigma2 * hpp / det).sqrt(),
+            (2.0 * sigma2 * hmm / det).sqrt(),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Lagrange weights sum to one and reproduce a quadratic exactly.
+    #[test]
+    fn lagrange_reproduces_quadratics() {
+        let nodes = [0.3, 0.45, 0.6];
+        let w = lagrange(&nodes, 0.52);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        let q = |x: f64| 2.0 - 3.0 * x + 5.0 * x * x;
+        let v: f64 = nodes.iter().zip(&w).map(|(x, w)| w * q(*x)).sum();
+        assert!((v - q(0.52)).abs() < 1e-13);
+        assert_eq!(lagrange(&[1.0], 7.0), vec![1.0]);
+    }
+}

@@ -1,0 +1,141 @@
+//! The workflow's fitting and decision logic against a cheap analytic
+//! surrogate of the SPP forces. This tests the optimizer, the
+//! interpolation, the G scaling and the verdict rule, NOT the physics: the
+//! surrogate only has the same structure (forces proportional to G at
+//! fixed W / G and tau0 / G, adhesion relatively stronger at small l_x and
+//! pulling the substrates together, tip contact pushing them apart at
+//! l_z = 1).
+
+use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
+use super::synth::{synthesize, SynthSpec};
+use super::{observe, run, Settings};
+
+/// Forces of the surrogate at driver displacement u (mm) for a request.
+fn forces(q: &Request, u: f64) -> (f64, f64) {
+    let c = q.config;
+    let p = q.point;
+    let g = p.shear_modulus;
+    let s = (u - 0.1).max(0.0);
+    let rise = (s / 2.5).tanh();
+    let size = c.lx * c.hc / 2.8;
+    let mut shear = g * size * (0.4 + 1.2 * p.mu) * rise;
+    let mut normal = g * size * (1.1 - 0.8 * p.mu) * rise;
+    let w = p.adhesion_work / g;
+    let contact = (s / 0.4).tanh();
+    shear += g * 0.03 * w * (1.4 - c.lx) * contact;
+    normal -= g * 0.02 * w * contact;
+    let t = p.shear_strength / g;
+    shear += g * 20.0 * t * c.lx * contact;
+    if p.tip_contact && c.lz() > 0.9 {
+        normal += g * 0.3 * size * (s / 1.5).tanh();
+    }
+    (shear, normal)
+}
+
+struct Surrogate {
+    calls: usize,
+}
+
+impl ForceModel for Surrogate {
+    fn evaluate(&mut self, r: &[Request]) -> anyhow::Result<Vec<SimCurve>> {
+        self.calls += r.len();
+        Ok(r.iter()
+            .map(|q| {
+                let u: Vec<f64> = (0..=(q.u_max / 0.2).ceil() as usize)
+                    .map(|i| (0.2 * i as f64).min(q.u_max))
+                    .collect();
+                let (shear, normal) = u.iter().map(|&v| forces(q, v)).unzip();
+                SimCurve { u, shear, normal }
+            })
+            .collect())
+    }
+}
+
+fn workflow(hidden: ModelPoint, configurations: Vec<(f64, f64)>, seed: u64) -> super::Report {
+    let spec = SynthSpec {
+        configurations,
+        point: hidden,
+        u_max: 5.0,
+        noise: 0.02,
+        seed,
+        origin_range: (0.5, 2.0),
+        sample_step: 0.01,
+        pillar_height: 4.8,
+    };
+    let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
+    let obs: Vec<_> = runs
+        .iter()
+        .map(|r| {
+            let text = r.to_text();
+            let back = crate::measured::MeasuredRun::parse(&r.name, &text).unwrap();
+            observe(&back, 0.2, 0.6).unwrap()
+        })
+        .collect();
+    let (mut cal, mut conf) = (Surrogate { calls: 0 }, Surrogate { calls: 0 });
+    let report = run(&obs, &Settings::default(), &mut cal, &mut conf).unwrap();
+    eprintln!(
+        "surrogate: verdict {}, gap {:.4} -> {:.4}, parameters {:?}, ranking {:?}, {} + {} runs",
+        report.verdict,
+        report.gap_before,
+        report.gap_after,
+        report.parameters,
+        report
+            .ranking
+            .iter()
+            .map(|c| (c.effect, c.delta_bic, c.gap))
+            .collect::<Vec<_>>(),
+        cal.calls,
+        conf.calls
+    );
+    report
+}
+
+fn paper_configurations() -> Vec<(f64, f64)> {
+    vec![
+        (1.0, 2.8),
+        (1.0, 1.8),
+        (0.75, 2.8),
+        (0.75, 1.8),
+        (0.5, 2.8),
+        (0.5, 1.8),
+    ]
+}
+
+// Null data: no effect named, mu within 0.03 of 0.4, G within 3%.
+#[test]
+fn surrogate_null_data_name_no_effect() {
+    let r = workflow(ModelPoint::baseline(0.4, 0.65), paper_configurations(), 11);
+    assert_eq!(r.verdict, "none");
+    assert!((r.parameters["mu"].value - 0.4).abs() < 0.03);
+    assert!((r.parameters["shear_modulus"].value / 0.65 - 1.0).abs() < 0.03);
+    assert!(r.gap_after <= r.gap_before + 1e-12);
+}
+
+// Hidden adhesion (W = 2 J/m^2 at G = 0.7): the baseline needs mu rising
+// as l_x falls; the verdict is adhesion with mu and W recovered, and the
+// gap at least halved.
+#[test]
+fn surrogate_hidden_adhesion_is_named_and_recovered() {
+    let hidden = ModelPoint::baseline(0.4, 0.7).with(Effect::Adhesion, 2.0);
+    let r = workflow(hidden, paper_configurations(), 12);
+    let trend = &r.locate.signatures[0];
+    assert!(trend.present, "{}", trend.text);
+    assert_eq!(r.verdict, "adhesion");
+    assert!((r.parameters["mu"].value - 0.4).abs() < 0.05);
+    assert!((r.parameters["adhesion_work"].value / 2.0 - 1.0).abs() < 0.3);
+    assert!((r.parameters["shear_modulus"].value / 0.7 - 1.0).abs() < 0.05);
+    assert!(r.gap_after < 0.5 * r.gap_before);
+}
+
+// Hidden tip contact at l_z = 1: located there, and named.
+#[test]
+fn surrogate_hidden_tip_contact_is_located_at_lz_1() {
+    let hidden = ModelPoint::baseline(0.4, 0.65).with(Effect::TipSubstrateContact, 1.0);
+    let r = workflow(hidden, vec![(1.0, 4.8), (1.0, 2.8), (0.75, 2.8)], 13);
+    assert!(
+        r.locate.largest_configuration == "run-01.txt",
+        "{:?}",
+        r.locate
+    );
+    assert_eq!(r.verdict, "tip_substrate_contact");
+}

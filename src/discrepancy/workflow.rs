@@ -1,0 +1,532 @@
+//! The discrepancy workflow (issue 5, step 4):
+//!
+//! a. calibrate the baseline (Coulomb only): one mu for all
+//!    configurations, G from the small-u slope at l_x = 1 (exact scaling,
+//!    see [`super::surface`]); and each configuration's own best mu at that
+//!    G, as a diagnostic;
+//! b. locate the disagreement: per configuration and phase, normalized, the
+//!    largest named, with the signatures of SPEC 5 and 6;
+//! c. fit each candidate effect's parameter together with mu, and rank
+//!    them by BIC = n ln(SSE / n) + k ln n (k = 2 for the baseline: G and
+//!    mu; 3 for a candidate, a switch counted as a parameter). An effect is
+//!    named only with clear evidence: Delta BIC against the baseline above
+//!    `evidence_bic` AND a gap at least `min_gap_reduction` smaller; else
+//!    the verdict is `none`;
+//! d. confirm: run the baseline and the named model at the fitted values
+//!    with the confirmation model (the user's mesh) and report the gaps
+//!    before and after, per configuration and overall.
+//!
+//! The tip-substrate candidate is simulated only for configurations with
+//! l_z above `tip_lz`: at and below it the switch changes nothing (the
+//! verification test `tip_contact` measures no change at all at
+//! l_z = 0.9), so those configurations keep the baseline's curves.
+
+use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
+use super::observed::{Observed, Phase};
+use super::report::{
+    Candidate, ConfigReport, Locate, ParameterValue, Report, Signature, SignatureKind,
+};
+use super::surface::{misfits, phase_residuals, Misfit, Node, Prediction, Surface};
+use crate::measured::curve::prepare;
+use std::collections::BTreeMap;
+
+/// The workflow's settings (defaults documented on each field).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Reference shear modulus of the calibration runs (MPa): 0.65.
+    pub reference_shear_modulus: f64,
+    /// mu nodes: 0.3, 0.5, 0.7 (quadratic interpolation; the paper's own
+    /// fits needed 0.4 to 0.6).
+    pub mu_nodes: Vec<f64>,
+    /// Work of adhesion nodes at G_ref (J/m^2), 0 first: 0, 1.5, 3.
+    pub adhesion_nodes: Vec<f64>,
+    /// Range of adhesion of the candidate (mm): 0.05 (the sweep default).
+    pub adhesion_range: f64,
+    /// tau0 nodes at G_ref (MPa), 0 first: 0, 0.004, 0.008.
+    pub shear_strength_nodes: Vec<f64>,
+    /// Tip-substrate contact changes nothing at or below this l_z: 0.9.
+    pub tip_lz: f64,
+    /// Delta BIC needed for a verdict: 10 ("very strong" on Kass and
+    /// Raftery's scale).
+    pub evidence_bic: f64,
+    /// Relative gap reduction needed for a verdict: 0.2.
+    pub min_gap_reduction: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            reference_shear_modulus: 0.65,
+            mu_nodes: vec![0.3, 0.5, 0.7],
+            adhesion_nodes: vec![0.0, 1.5, 3.0],
+            adhesion_range: 0.05,
+            shear_strength_nodes: vec![0.0, 0.004, 0.008],
+            tip_lz: 0.9,
+            evidence_bic: 10.0,
+            min_gap_reduction: 0.2,
+        }
+    }
+}
+
+fn bic(m: &Misfit, k: usize) -> f64 {
+    let n = m.n as f64;
+    n * (m.sse / n).ln() + k as f64 * n.ln()
+}
+
+fn aic(m: &Misfit, k: usize) -> f64 {
+    let n = m.n as f64;
+    n * (m.sse / n).ln() + 2.0 * k as f64
+}
+
+fn total(v: &[Misfit]) -> Misfit {
+    v.iter().fold(Misfit::default(), |a, b| a + *b)
+}
+
+/// One request per configuration (those `only` keeps) and point, points
+/// outer.
+fn requests(
+    obs: &[Observed],
+    points: &[ModelPoint],
+    only: impl Fn(&Observed) -> bool,
+) -> Vec<Request> {
+    points
+        .iter()
+        .flat_map(|&point| {
+            obs.iter().filter(|o| only(o)).map(move |o| Request {
+                config: o.config,
+                point,
+                u_max: o.travel,
+            })
+        })
+        .collect()
+}
+
+/// Prediction straight from simulated curves (no scaling): the
+/// confirmation runs, at the fitted G.
+fn unscaled(obs: &[Observed], sims: &[SimCurve]) -> anyhow::Result<Prediction> {
+    obs.iter()
+        .zip(sims)
+        .map(|(o, s)| {
+            let c = prepare(&s.u, &s.shear, &s.normal, &o.grid)
+                .map_err(|e| anyhow::anyhow!("confirmation run for {}: {e}", o.name))?;
+            Ok((c.shear, c.normal))
+        })
+        .collect()
+}
+
+/// The fitted candidate: its surface, optimum and figures.
+struct Fit {
+    mu: f64,
+    p: f64,
+    scale: f64,
+    misfit: Misfit,
+    per_config: Vec<Misfit>,
+    se: (f64, f64),
+    at_edge: bool,
+}
+
+fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
+    let (mu, p, _) = s.minimise(|a, b| s.misfit(obs, a, b).sse);
+    let pred = s.predict(mu, p);
+    let per_config = misfits(obs, &pred);
+    let (m0, m1) = (s.mu[0], s.mu[s.mu.len() - 1]);
+    let p1 = s.p[s.p.len() - 1];
+    let span = m1 - m0;
+    let at_edge = mu < m0 + 0.01 * span
+        || mu > m1 - 0.01 * span
+        || (s.p.len() > 1 && p > p1 - 0.01 * (p1 - s.p[0]));
+    Fit {
+        mu,
+        p,
+        scale: s.scale(mu, p),
+        misfit: total(&per_config),
+        per_config,
+        se: s.standard_errors(obs, mu, p, k),
+        at_edge,
+    }
+}
+
+/// Runs the workflow on `obs`: calibration runs with `calibration`,
+/// the final comparison with `confirmation`.
+pub fn run(
+    obs: &[Observed],
+    settings: &Settings,
+    calibration: &mut dyn ForceModel,
+    confirmation: &mut dyn ForceModel,
+) -> anyhow::Result<Report> {
+    anyhow::ensure!(!obs.is_empty(), "no measured runs");
+    let g_ref = settings.reference_shear_modulus;
+    let nc = obs.len();
+    // (a) Baseline nodes: every mu node for every configuration.
+    calibration.progress(0.0, "baseline: simulating the mu nodes");
+    let base_points: Vec<ModelPoint> = settings
+        .mu_nodes
+        .iter()
+        .map(|&mu| ModelPoint::baseline(mu, g_ref))
+        .collect();
+    let sims = calibration.evaluate(&requests(obs, &base_points, |_| true))?;
+    let base_sims: Vec<Vec<SimCurve>> = sims.chunks(nc).map(<[SimCurve]>::to_vec).collect();
+    let mut base_nodes = Vec::new();
+    for chunk in &base_sims {
+        base_nodes.push(Node::new(obs, chunk)?);
+    }
+    let baseline = Surface {
+        mu: settings.mu_nodes.clone(),
+        p: vec![0.0],
+        nodes: base_nodes.iter().map(|n| vec![n.clone()]).collect(),
+    };
+    let base = fit_surface(obs, &baseline, 2);
+    // Each configuration's own best mu at the calibrated G.
+    let own_mu: Vec<(f64, f64)> = (0..nc)
+        .map(|c| {
+            let one = |mu: f64| {
+                let pred = baseline.predict(mu, 0.0);
+                misfits(&obs[c..=c], &pred[c..=c])[0].sse
+            };
+            let (mu, _, _) = baseline.minimise(|mu, _| one(mu));
+            // Its standard error from the curvature of this run's SSE.
+            let h = 0.01 * (settings.mu_nodes[settings.mu_nodes.len() - 1] - settings.mu_nodes[0]);
+            let curv = (one(mu + h) - 2.0 * one(mu) + one(mu - h)) / (h * h);
+            let m = misfits(&obs[c..=c], &baseline.predict(mu, 0.0)[c..=c])[0];
+            let se = (2.0 * m.sse / (m.n.saturating_sub(1)).max(1) as f64 / curv).sqrt();
+            (mu, se)
+        })
+        .collect();
+    // (b) Locate.
+    calibration.progress(0.3, "locating the disagreement");
+    let base_pred = baseline.predict(base.mu, 0.0);
+    let own_pred: Prediction = (0..nc)
+        .map(|c| baseline.predict(own_mu[c].0, 0.0).swap_remove(c))
+        .collect();
+    let locate = locate(obs, &base_pred, &base.per_config, &own_mu, &own_pred);
+    // (c) Candidates: all their runs in one batch.
+    calibration.progress(0.35, "candidates: simulating their nodes");
+    let mut batches: Vec<(Effect, Vec<f64>, Vec<Request>)> = Vec::new();
+    for effect in Effect::ALL {
+        let values: Vec<f64> = match effect {
+            Effect::Adhesion => settings.adhesion_nodes[1..].to_vec(),
+            Effect::InterfacialShearStrength => settings.shear_strength_nodes[1..].to_vec(),
+            Effect::TipSubstrateContact => vec![1.0],
+        };
+        let points: Vec<ModelPoint> = values
+            .iter()
+            .flat_map(|&v| {
+                settings
+                    .mu_nodes
+                    .iter()
+                    .map(move |&mu| ModelPoint::baseline(mu, g_ref).with(effect, v))
+            })
+            .collect();
+        let only =
+            |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
+        batches.push((effect, values, requests(obs, &points, only)));
+    }
+    let all: Vec<Request> = batches.iter().flat_map(|b| b.2.iter().copied()).collect();
+    let mut sims = calibration.evaluate(&all)?.into_iter();
+    let base_misfit = base.misfit;
+    let base_bic = bic(&base_misfit, 2);
+    let mut candidates = Vec::new();
+    let mut fitted: BTreeMap<Effect, (Fit, Surface)> = BTreeMap::new();
+    for (effect, values, reqs) in &batches {
+        let mut curves: Vec<SimCurve> = sims.by_ref().take(reqs.len()).collect();
+        if reqs.is_empty() {
+            candidates.push(Candidate::not_applicable(
+                *effect,
+                format!(
+                    "no configuration has l_z above {}: the tips cannot reach the opposite \
+                     substrate, and the switch changes nothing there (verified)",
+                    settings.tip_lz
+                ),
+            ));
+            continue;
+        }
+        // Node grid mu x [0, values...]; the 0 column is the baseline's.
+        let mut grid: Vec<Vec<Node>> = base_nodes.iter().map(|n| vec![n.clone()]).collect();
+        let per_point = reqs.len() / (values.len() * settings.mu_nodes.len());
+        for _ in values {
+            for (i, row) in grid.iter_mut().enumerate() {
+                let chunk: Vec<SimCurve> = curves.drain(..per_point).collect();
+                let full: Vec<SimCurve> = if *effect == Effect::TipSubstrateContact {
+                    // Configurations at or below tip_lz keep the baseline
+                    // node's curves (module docs).
+                    let mut it = chunk.into_iter();
+                    obs.iter()
+                        .enumerate()
+                        .map(|(c, o)| {
+                            if o.config.lz() > settings.tip_lz {
+                                it.next().expect("one run per tip configuration")
+                            } else {
+                                base_sims[i][c].clone()
+                            }
+                        })
+                        .collect()
+                } else {
+                    chunk
+                };
+                row.push(Node::new(obs, &full)?);
+            }
+        }
+        let (p_nodes, k) = if *effect == Effect::TipSubstrateContact {
+            // The switch: the prediction with it on is the only column used.
+            for row in &mut grid {
+                row.remove(0);
+            }
+            (vec![1.0], 3)
+        } else {
+            let mut p = vec![0.0];
+            p.extend(values);
+            (p, 3)
+        };
+        let surface = Surface {
+            mu: settings.mu_nodes.clone(),
+            p: p_nodes,
+            nodes: grid,
+        };
+        let fit = fit_surface(obs, &surface, k);
+        let delta_bic = base_bic - bic(&fit.misfit, k);
+        candidates.push(Candidate::fitted(
+            *effect,
+            &fit_parameters(*effect, &fit, g_ref),
+            fit.misfit.gap(),
+            fit.per_config.iter().map(Misfit::gap).collect(),
+            aic(&fit.misfit, k),
+            bic(&fit.misfit, k),
+            delta_bic,
+            fit.at_edge,
+        ));
+        fitted.insert(*effect, (fit, surface));
+    }
+    // Verdict: the best Delta BIC, if its evidence is clear.
+    let base_gap = base_misfit.gap();
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by(|&a, &b| candidates[b].delta_bic.total_cmp(&candidates[a].delta_bic));
+    let ranking: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
+    let verdict = ranking.first().and_then(|c| {
+        let clear = c.delta_bic > settings.evidence_bic
+            && c.gap <= (1.0 - settings.min_gap_reduction) * base_gap;
+        clear.then_some(c.effect)
+    });
+    // (d) Confirmation runs at the fitted values.
+    calibration.progress(0.8, "confirming at the final mesh");
+    let base_point = ModelPoint::baseline(base.mu, base.scale * g_ref);
+    let improved_point = verdict.map(|e| {
+        let (f, _) = &fitted[&e];
+        ModelPoint::baseline(f.mu, f.scale * g_ref).with(e, f.scale * f.p)
+    });
+    let mut confirm = requests(obs, &[base_point], |_| true);
+    if let Some(p) = improved_point {
+        confirm.extend(requests(obs, &[p], |_| true));
+    }
+    let sims = confirmation.evaluate(&confirm)?;
+    let before_pred = unscaled(obs, &sims[..nc])?;
+    let after_pred = match improved_point {
+        Some(_) => unscaled(obs, &sims[nc..])?,
+        None => before_pred.clone(),
+    };
+    let before = misfits(obs, &before_pred);
+    let after = misfits(obs, &after_pred);
+    let phases_after = phase_residuals(obs, &after_pred);
+    let mut parameters = fit_parameters_base(&base, g_ref);
+    if let Some(e) = verdict {
+        parameters = fit_parameters(e, &fitted[&e].0, g_ref);
+    }
+    let configurations = obs
+        .iter()
+        .enumerate()
+        .map(|(c, o)| ConfigReport {
+            name: o.name.clone(),
+            lx: o.config.lx,
+            hc: o.config.hc,
+            lz: o.config.lz(),
+            best_mu: own_mu[c].0,
+            best_mu_se: own_mu[c].1,
+            gap_before: before[c].gap(),
+            gap_after: after[c].gap(),
+            calibrated_gap: base.per_config[c].gap(),
+            phase_residuals_before: locate.phases[c],
+            phase_residuals_after: phases_after[c],
+            peak_reached: o.peak_reached,
+            masked_jumps: o.curve.jumps.len(),
+            grid: o.grid.clone(),
+            measured: (o.curve.shear.clone(), o.curve.normal.clone()),
+            baseline: before_pred[c].clone(),
+            improved: after_pred[c].clone(),
+        })
+        .collect();
+    calibration.progress(1.0, "done");
+    Ok(Report {
+        verdict: verdict.map_or("none", Effect::name).to_string(),
+        ranking,
+        parameters,
+        baseline_parameters: fit_parameters_base(&base, g_ref),
+        gap_before: total(&before).gap(),
+        gap_after: total(&after).gap(),
+        calibrated_gap: base_gap,
+        locate,
+        configurations,
+        settings: format!("{settings:?}"),
+    })
+}
+
+fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
+    let mut m = BTreeMap::new();
+    m.insert("mu".into(), ParameterValue::new(f.mu, f.se.0, "1"));
+    m.insert(
+        "shear_modulus".into(),
+        ParameterValue::new(f.scale * g_ref, f64::NAN, "MPa"),
+    );
+    m
+}
+
+fn fit_parameters(effect: Effect, f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
+    let mut m = fit_parameters_base(f, g_ref);
+    if let Some((name, units)) = effect.parameter() {
+        m.insert(
+            name.into(),
+            ParameterValue::new(f.scale * f.p, f.scale * f.se.1, units),
+        );
+    } else {
+        m.insert(
+            "tip_contact".into(),
+            ParameterValue::new(1.0, 0.0, "switch"),
+        );
+    }
+    m
+}
+
+/// (b): per configuration and phase residuals, the largest, and the
+/// signatures. `pred` is the calibrated baseline (one mu), `own_pred` each
+/// configuration at its own best mu. The disagreement is located where the
+/// baseline fails even with a configuration's own mu (the largest
+/// structural misfit): one mu for all spreads a single configuration's
+/// misfit over the others, so the common fit's map alone can point
+/// elsewhere.
+fn locate(
+    obs: &[Observed],
+    pred: &Prediction,
+    per_config: &[Misfit],
+    own_mu: &[(f64, f64)],
+    own_pred: &Prediction,
+) -> Locate {
+    let phases = phase_residuals(obs, pred);
+    let own_phases = phase_residuals(obs, own_pred);
+    let own_misfit = misfits(obs, own_pred);
+    let mut largest = (0, Phase::Rise, f64::MIN);
+    for (c, row) in own_phases.iter().enumerate() {
+        for (k, v) in row.iter().enumerate() {
+            if let Some(v) = v {
+                if *v > largest.2 {
+                    largest = (c, Phase::ALL[k], *v);
+                }
+            }
+        }
+    }
+    let mut signatures = Vec::new();
+    // Best mu against l_x: mean per l_x, least-squares slope over runs.
+    let mut by_lx: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+    for (o, m) in obs.iter().zip(own_mu) {
+        by_lx
+            .entry((o.config.lx * 1000.0).round() as i64)
+            .or_default()
+            .push(m.0);
+    }
+    let means: Vec<(f64, f64)> = by_lx
+        .iter()
+        .map(|(k, v)| (*k as f64 / 1000.0, v.iter().sum::<f64>() / v.len() as f64))
+        .collect();
+    if means.len() >= 2 {
+        let (lo, hi) = (means[0], means[means.len() - 1]);
+        let rise = lo.1 - hi.1;
+        let text = means
+            .iter()
+            .map(|(lx, mu)| format!("{mu:.3} at l_x = {lx}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        signatures.push(Signature {
+            kind: SignatureKind::BestMuTrendsWithLx,
+            present: rise > 0.05,
+            value: rise,
+            text: format!("each configuration's best mu: {text} (rise as l_x falls {rise:+.3})"),
+        });
+    }
+    // Tensile normal force before separation where the baseline has none.
+    let mut tensile = (f64::MAX, 0.0, String::new(), 0.0);
+    for (o, (_, pn)) in obs.iter().zip(pred) {
+        for i in 0..o.grid.len() {
+            if o.phase[i] == Phase::Separation || o.curve.masked[i] {
+                continue;
+            }
+            if let (Some(m), Some(p)) = (o.curve.normal[i], pn[i]) {
+                let margin = 3.0 * o.noise[1];
+                if m < -margin && p > m + margin && m < tensile.0 {
+                    tensile = (m, o.grid[i], o.name.clone(), p);
+                }
+            }
+        }
+    }
+    let present = tensile.0 < f64::MAX;
+    signatures.push(Signature {
+        kind: SignatureKind::TensileNormalForceBeforeSeparation,
+        present,
+        value: if present { tensile.0 } else { 0.0 },
+        text: if present {
+            format!(
+                "measured normal force {:.4e} N (tensile) at u = {:.2} mm in {}, where the \
+                 baseline predicts {:+.4e} N",
+                tensile.0, tensile.1, tensile.2, tensile.3
+            )
+        } else {
+            "no tensile normal force beyond the noise before separation".into()
+        },
+    });
+    // Excess force only at l_z = 1 (each configuration at its own mu).
+    let gaps: Vec<f64> = per_config.iter().map(Misfit::gap).collect();
+    let (pred, per_config) = (own_pred, &own_misfit);
+    let high: Vec<usize> = (0..obs.len())
+        .filter(|&c| obs[c].config.lz() > 0.95)
+        .collect();
+    let low: Vec<usize> = (0..obs.len())
+        .filter(|&c| obs[c].config.lz() <= 0.95)
+        .collect();
+    if !high.is_empty() && !low.is_empty() {
+        let signed = |c: usize| {
+            let (o, (ps, pn)) = (&obs[c], &pred[c]);
+            let (mut s, mut n) = (0.0, 0);
+            for i in 0..o.grid.len() {
+                for (m, p) in [(o.curve.shear[i], ps[i]), (o.curve.normal[i], pn[i])] {
+                    if let (Some(m), Some(p), false) = (m, p, o.curve.masked[i]) {
+                        s += m - p;
+                        n += 1;
+                    }
+                }
+            }
+            let m = per_config[c];
+            s / n.max(1) as f64 / (m.norm / m.n.max(1) as f64).sqrt()
+        };
+        let gap_high = high
+            .iter()
+            .map(|&c| per_config[c].gap())
+            .fold(0.0, f64::max);
+        let gap_low = low.iter().map(|&c| per_config[c].gap()).fold(0.0, f64::max);
+        let excess = high.iter().map(|&c| signed(c)).sum::<f64>() / high.len() as f64;
+        signatures.push(Signature {
+            kind: SignatureKind::ExcessForceOnlyAtLz1,
+            present: gap_high > 2.0 * gap_low && excess > 0.0,
+            value: gap_high / gap_low,
+            text: format!(
+                "gap at l_z = 1 {gap_high:.3} against at most {gap_low:.3} elsewhere; mean \
+                 measured-minus-baseline force at l_z = 1 {excess:+.3} of its RMS force"
+            ),
+        });
+    }
+    Locate {
+        largest_configuration: obs[largest.0].name.clone(),
+        largest_phase: largest.1,
+        largest_value: largest.2,
+        phases,
+        gaps,
+        own_mu_phases: own_phases,
+        own_mu_gaps: own_misfit.iter().map(Misfit::gap).collect(),
+        signatures,
+    }
+}
