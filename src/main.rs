@@ -25,6 +25,12 @@ enum Command {
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
     Serve(cli::serve::ServeArgs),
+    /// Find where simulations and measurements disagree and which missing
+    /// effect explains it; writes report.json, report.md and SVG plots.
+    Discrepancy(cli::discrepancy::DiscrepancyArgs),
+    /// Write measured-like tribometer files from simulations with chosen
+    /// effects, noise and an unknown displacement origin.
+    Synth(cli::discrepancy::SynthArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -33,5 +39,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchNewton(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Discrepancy(args) => cli::discrepancy::run_discrepancy(args),
+        Command::Synth(args) => cli::discrepancy::run_synth(args),
     }
 }

@@ -39,8 +39,10 @@ pub struct JobParams {
     pub shear_strength: f64,
     /// Contact of each pillar tip with the opposite substrate.
     pub tip_contact: bool,
-    /// Finish at the first increment past the snap's onset (kinetic energy
-    /// above [`SNAP_KINETIC_ENERGY`]), before the slow dynamic snap: for
+    /// Finish at the first increment inside the snap (kinetic energy above
+    /// [`SNAP_KINETIC_ENERGY`] while the shear force has fallen below
+    /// [`SNAP_DROP`] of its peak, a peak above [`SNAP_MIN_PEAK`] G R^2),
+    /// before the slow dynamic snap runs its course: for
     /// runs that only need the quasi-static part (the discrepancy workflow,
     /// `spp synth`). Omitted from the JSON when false, so the content hashes
     /// of jobs without it are those of earlier versions.
@@ -48,10 +50,17 @@ pub struct JobParams {
     pub stop_at_snap: bool,
 }
 
-/// Kinetic energy (N mm) that marks the onset of the snap: quasi-static
-/// increments stay below 1e-7 (measured, coarse mesh, l_x = 1), a snap
-/// reaches about 0.2.
+/// Kinetic energy (N mm) of a dynamic event: quasi-static increments stay
+/// below 1e-7 (measured, coarse mesh, l_x = 1), a snap reaches about 0.2.
 pub const SNAP_KINETIC_ENERGY: f64 = 1e-6;
+/// The snap has begun once the shear force is below this fraction of its
+/// peak in a dynamic increment (about 8 increments into the snap at
+/// l_x = 0.5, H_c = 2.8: measured).
+pub const SNAP_DROP: f64 = 0.95;
+/// ... of a peak above this multiple of G R^2 (adhesive jump-in at first
+/// contact is dynamic too, at forces near zero: measured, W = 1 J/m^2,
+/// l_x = 0.5).
+pub const SNAP_MIN_PEAK: f64 = 0.02;
 
 impl Default for JobParams {
     fn default() -> Self {

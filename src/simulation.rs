@@ -3,7 +3,7 @@
 //! name and renamed when complete). Shared by `spp simulate` and the
 //! service's workers.
 
-use crate::params::{JobParams, SNAP_KINETIC_ENERGY};
+use crate::params::{JobParams, SNAP_DROP, SNAP_KINETIC_ENERGY, SNAP_MIN_PEAK};
 use crate::results::writer::ResultWriter;
 use anyhow::Context;
 use spp_solver::nonlinear::{Control, IncrementReport};
@@ -38,6 +38,8 @@ pub fn run_simulation(
     let mut write_error: Option<anyhow::Error> = None;
     let json = params.to_json();
     let u_end = spp.u_max();
+    let force_scale = params.shear_modulus * spp.geometry.radius * spp.geometry.radius;
+    let mut peak_shear: f64 = 0.0;
     let run = run_spp(&spp, |rec, problem, report| {
         if let Some(o) = output {
             let w = match writer.as_mut() {
@@ -50,17 +52,17 @@ pub fn run_simulation(
                 return Control::Cancel;
             }
         }
+        peak_shear = peak_shear.max(rec.shear_force());
+        let snapping = rec.kinetic_energy > SNAP_KINETIC_ENERGY
+            && peak_shear > SNAP_MIN_PEAK * force_scale
+            && rec.shear_force() < SNAP_DROP * peak_shear;
         match on_increment(rec, report) {
             // At u_max the run is complete: finish rather than let the driver
             // try a last step of the round-off left in the load factor
             // (1 - 1e-16), which can fail (measured at l_z = 1 with tip
             // contact: inertia over a 1e-9 step).
             Control::Continue if rec.u >= u_end * (1.0 - 1e-12) => Control::Finish,
-            Control::Continue
-                if params.stop_at_snap && rec.kinetic_energy > SNAP_KINETIC_ENERGY =>
-            {
-                Control::Finish
-            }
+            Control::Continue if params.stop_at_snap && snapping => Control::Finish,
             verdict => verdict,
         }
     });

@@ -47,6 +47,8 @@ pub struct QueueModel {
     pub reused: usize,
     /// Wall time spent waiting for batches (s).
     pub wait_seconds: f64,
+    /// Print the batch's counts on stderr every 10 s.
+    pub verbose: bool,
     batches: usize,
 }
 
@@ -70,6 +72,7 @@ impl QueueModel {
             jobs: 0,
             reused: 0,
             wait_seconds: 0.0,
+            verbose: false,
             batches: 0,
         }
     }
@@ -125,6 +128,7 @@ impl ForceModel for QueueModel {
         if let Some(w) = &self.wake {
             w.wake.notify_waiters();
         }
+        let mut last_print = Instant::now();
         let rows = loop {
             let rows = self
                 .runtime
@@ -143,6 +147,23 @@ impl ForceModel for QueueModel {
             }
             if rows.iter().all(|r| r.state() == JobState::Succeeded) {
                 break rows;
+            }
+            if self.verbose && last_print.elapsed() >= Duration::from_secs(10) {
+                last_print = Instant::now();
+                let done = rows
+                    .iter()
+                    .filter(|r| r.state() == JobState::Succeeded)
+                    .count();
+                let running = rows
+                    .iter()
+                    .filter(|r| r.state() == JobState::Running)
+                    .count();
+                eprintln!(
+                    "  sweep {}: {done} of {} jobs done, {running} running, {:.0} s",
+                    submitted.sweep_id,
+                    rows.len(),
+                    t.elapsed().as_secs_f64()
+                );
             }
             std::thread::sleep(Duration::from_millis(250));
         };

@@ -98,8 +98,11 @@ pub struct Surface {
     pub nodes: Vec<Vec<Node>>,
 }
 
-/// A prediction for every configuration: (shear, normal) per grid point.
-pub type Prediction = Vec<(Vec<Option<f64>>, Vec<Option<f64>>)>;
+/// (shear, normal) force per grid point of one configuration.
+pub type Curves = (Vec<Option<f64>>, Vec<Option<f64>>);
+
+/// A prediction for every configuration.
+pub type Prediction = Vec<Curves>;
 
 /// Misfit of a prediction.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -162,7 +165,7 @@ pub fn misfit_where(
 }
 
 /// Per configuration misfits of `pred`.
-pub fn misfits(obs: &[Observed], pred: &[(Vec<Option<f64>>, Vec<Option<f64>>)]) -> Vec<Misfit> {
+pub fn misfits(obs: &[Observed], pred: &[Curves]) -> Vec<Misfit> {
     obs.iter()
         .zip(pred)
         .map(|(o, (s, n))| misfit_where(o, s, n, |_| true))
@@ -295,7 +298,7 @@ impl Surface {
             + f(mu - hm, p - hp))
             / (4.0 * hm * hp);
         let det = hmm * hpp - hmp * hmp;
-        if !(det > 0.0) {
+        if det.is_nan() || det <= 0.0 {
             return (f64::NAN, f64::NAN);
         }
         (

@@ -22,7 +22,7 @@ fn forces(q: &Request, u: f64) -> (f64, f64) {
     let mut normal = g * size * (1.1 - 0.8 * p.mu) * rise;
     let w = p.adhesion_work / g;
     let contact = (s / 0.4).tanh();
-    shear += g * 0.03 * w * (1.4 - c.lx) * contact;
+    shear += g * 0.06 * w * (1.4 - c.lx) * contact;
     normal -= g * 0.02 * w * contact;
     let t = p.shear_strength / g;
     shear += g * 20.0 * t * c.lx * contact;
@@ -111,18 +111,18 @@ fn surrogate_null_data_name_no_effect() {
     assert!(r.gap_after <= r.gap_before + 1e-12);
 }
 
-// Hidden adhesion (W = 2 J/m^2 at G = 0.7): the baseline needs mu rising
+// Hidden adhesion (W = 1 J/m^2 at G = 0.7): the baseline needs mu rising
 // as l_x falls; the verdict is adhesion with mu and W recovered, and the
 // gap at least halved.
 #[test]
 fn surrogate_hidden_adhesion_is_named_and_recovered() {
-    let hidden = ModelPoint::baseline(0.4, 0.7).with(Effect::Adhesion, 2.0);
+    let hidden = ModelPoint::baseline(0.4, 0.7).with(Effect::Adhesion, 1.0);
     let r = workflow(hidden, paper_configurations(), 12);
     let trend = &r.locate.signatures[0];
     assert!(trend.present, "{}", trend.text);
     assert_eq!(r.verdict, "adhesion");
     assert!((r.parameters["mu"].value - 0.4).abs() < 0.05);
-    assert!((r.parameters["adhesion_work"].value / 2.0 - 1.0).abs() < 0.3);
+    assert!((r.parameters["adhesion_work"].value / 1.0 - 1.0).abs() < 0.3);
     assert!((r.parameters["shear_modulus"].value / 0.7 - 1.0).abs() < 0.05);
     assert!(r.gap_after < 0.5 * r.gap_before);
 }

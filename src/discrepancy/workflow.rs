@@ -38,7 +38,9 @@ pub struct Settings {
     /// mu nodes: 0.3, 0.5, 0.7 (quadratic interpolation; the paper's own
     /// fits needed 0.4 to 0.6).
     pub mu_nodes: Vec<f64>,
-    /// Work of adhesion nodes at G_ref (J/m^2), 0 first: 0, 1.5, 3.
+    /// Work of adhesion nodes at G_ref (J/m^2), 0 first: 0, 0.75, 1.5.
+    /// Larger W makes the coarse runs unstable early (measured: W = 2 at
+    /// l_x = 1, H_c = 2.8 stalls in a dynamic event at u = 1.47 mm).
     pub adhesion_nodes: Vec<f64>,
     /// Range of adhesion of the candidate (mm): 0.05 (the sweep default).
     pub adhesion_range: f64,
@@ -58,7 +60,7 @@ impl Default for Settings {
         Settings {
             reference_shear_modulus: 0.65,
             mu_nodes: vec![0.3, 0.5, 0.7],
-            adhesion_nodes: vec![0.0, 1.5, 3.0],
+            adhesion_nodes: vec![0.0, 0.75, 1.5],
             adhesion_range: 0.05,
             shear_strength_nodes: vec![0.0, 0.004, 0.008],
             tip_lz: 0.9,
@@ -452,11 +454,11 @@ fn locate(
     // Tensile normal force before separation where the baseline has none.
     let mut tensile = (f64::MAX, 0.0, String::new(), 0.0);
     for (o, (_, pn)) in obs.iter().zip(pred) {
-        for i in 0..o.grid.len() {
+        for (i, p) in pn.iter().enumerate() {
             if o.phase[i] == Phase::Separation || o.curve.masked[i] {
                 continue;
             }
-            if let (Some(m), Some(p)) = (o.curve.normal[i], pn[i]) {
+            if let (Some(m), Some(p)) = (o.curve.normal[i], *p) {
                 let margin = 3.0 * o.noise[1];
                 if m < -margin && p > m + margin && m < tensile.0 {
                     tensile = (m, o.grid[i], o.name.clone(), p);

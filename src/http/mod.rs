@@ -2,6 +2,7 @@
 //! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
 //! The OpenAPI document `openapi.json` describes every route below.
 
+mod discrepancy;
 mod error;
 mod files;
 mod health;
@@ -26,6 +27,8 @@ pub struct AppState {
     pub db: SqlitePool,
     pub settings: Arc<Settings>,
     pub pool: Arc<PoolHandle>,
+    /// Discrepancy workflow jobs (in memory; see `discrepancy.rs`).
+    pub workflows: discrepancy::WorkflowRegistry,
 }
 
 impl AppState {
@@ -34,6 +37,7 @@ impl AppState {
             db,
             settings: Arc::new(settings),
             pool,
+            workflows: Default::default(),
         }
     }
 }
@@ -42,7 +46,7 @@ impl AppState {
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 14] = [
+pub const ROUTES: [(&str, &str); 18] = [
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -57,6 +61,10 @@ pub const ROUTES: [(&str, &str); 14] = [
     ("get", "/v1/jobs/{id}/history.csv"),
     ("get", "/v1/jobs/{id}/plot.svg"),
     ("get", "/v1/sweeps/{id}/jobs"),
+    ("post", "/v1/discrepancy"),
+    ("get", "/v1/discrepancy/{id}"),
+    ("get", "/v1/discrepancy/{id}/report.json"),
+    ("get", "/v1/discrepancy/{id}/report.md"),
 ];
 
 pub fn router(state: AppState) -> Router {
@@ -78,6 +86,16 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs/{id}/result.h5", get(files::job_result))
         .route("/v1/jobs/{id}/history.csv", get(files::job_history))
         .route("/v1/jobs/{id}/plot.svg", get(files::job_plot))
+        .route("/v1/discrepancy", post(discrepancy::create))
+        .route("/v1/discrepancy/{id}", get(discrepancy::show))
+        .route(
+            "/v1/discrepancy/{id}/report.json",
+            get(discrepancy::report_json),
+        )
+        .route(
+            "/v1/discrepancy/{id}/report.md",
+            get(discrepancy::report_md),
+        )
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })

@@ -95,7 +95,7 @@ pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
             )
         });
         let slope = sxy / sxx;
-        if !(slope > 0.0) {
+        if slope.is_nan() || slope <= 0.0 {
             return Err(CurveError::NoRise);
         }
         return Ok(RiseFit {
@@ -113,7 +113,7 @@ pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
         u[i - 1] + (level - a) / (b - a) * (u[i] - u[i - 1])
     };
     let (u_low, u_high) = (cross(start, low), cross(end, high));
-    if !(u_high > u_low) {
+    if u_high.is_nan() || u_high <= u_low {
         return Err(CurveError::ShortRise(idx.len()));
     }
     let slope = (high - low) / (u_high - u_low);

@@ -4,6 +4,7 @@
 //! short driver travel so a solve takes seconds.
 
 mod crash;
+mod discrepancy;
 mod helpers;
 mod jobs;
 mod queue;
