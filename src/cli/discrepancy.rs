@@ -69,6 +69,9 @@ pub struct SynthArgs {
     /// Work of adhesion W (J/m^2), 0 = none.
     #[arg(long, default_value_t = 0.0)]
     pub adhesion_work: f64,
+    /// Range of adhesion (mm); the workflow's candidate uses 0.1.
+    #[arg(long, default_value_t = crate::discrepancy::model::ADHESION_RANGE)]
+    pub adhesion_range: f64,
     /// Interfacial shear strength tau0 (MPa).
     #[arg(long, default_value_t = 0.0)]
     pub shear_strength: f64,
@@ -163,7 +166,8 @@ pub fn run_discrepancy(args: DiscrepancyArgs) -> anyhow::Result<()> {
             (r, counts)
         })
         .await;
-        svc.stop().await;
+        let failed = !matches!(&out, Ok((Ok(_), _)));
+        svc.stop(failed).await;
         let (r, counts) = out?;
         eprintln!("simulations: {} jobs, {} reused", counts.0, counts.1);
         r
@@ -189,6 +193,7 @@ pub fn run_synth(args: SynthArgs) -> anyhow::Result<()> {
     );
     let mut point = ModelPoint::baseline(args.mu, args.shear_modulus);
     point.adhesion_work = args.adhesion_work;
+    point.adhesion_range = args.adhesion_range;
     point.shear_strength = args.shear_strength;
     point.tip_contact = args.tip_contact;
     let spec = SynthSpec {
@@ -207,7 +212,7 @@ pub fn run_synth(args: SynthArgs) -> anyhow::Result<()> {
         let mut model = svc.model((s.mesh_size, s.substrate_element), "synth");
         model.verbose = true;
         let out = tokio::task::spawn_blocking(move || synthesize(&spec, &mut model)).await;
-        svc.stop().await;
+        svc.stop(!matches!(&out, Ok(Ok(_)))).await;
         out?
     })?;
     std::fs::create_dir_all(&args.out)

@@ -46,7 +46,7 @@ impl Effect {
 }
 
 /// The model's parameters for one run (at the model's shear modulus).
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ModelPoint {
     /// Coulomb coefficient.
     pub mu: f64,
@@ -54,11 +54,20 @@ pub struct ModelPoint {
     pub shear_modulus: f64,
     /// Work of adhesion W (J/m^2), 0 = none.
     pub adhesion_work: f64,
+    /// Range of adhesion delta (mm); not fitted (see `workflow::Settings`).
+    pub adhesion_range: f64,
     /// Interfacial shear strength tau0 (MPa).
     pub shear_strength: f64,
     /// Tip-substrate contact.
     pub tip_contact: bool,
 }
+
+/// Range of adhesion of the candidate and of `spp synth` (mm): twice the
+/// sweep default. With 0.05 mm the coarse runs fail at first contact in
+/// some configurations (measured: l_x = 0.75, H_c = 2.8, mu = 0.7,
+/// W = 0.75 J/m^2, no convergence at u = 0.37 mm); a longer range lowers
+/// the peak adhesive traction 2 W / delta and the jump into contact.
+pub const ADHESION_RANGE: f64 = 0.1;
 
 impl ModelPoint {
     /// The baseline (Coulomb only) at `mu` and `shear_modulus`.
@@ -66,7 +75,10 @@ impl ModelPoint {
         ModelPoint {
             mu,
             shear_modulus,
-            ..ModelPoint::default()
+            adhesion_work: 0.0,
+            adhesion_range: ADHESION_RANGE,
+            shear_strength: 0.0,
+            tip_contact: false,
         }
     }
 
@@ -102,6 +114,13 @@ pub struct SimCurve {
 pub trait ForceModel {
     /// Runs (or finds) every request; the curves in request order.
     fn evaluate(&mut self, requests: &[Request]) -> anyhow::Result<Vec<SimCurve>>;
+
+    /// Several independent batches, each with its own outcome; an
+    /// implementation may run them concurrently. The default runs them one
+    /// after the other.
+    fn evaluate_many(&mut self, batches: &[Vec<Request>]) -> Vec<anyhow::Result<Vec<SimCurve>>> {
+        batches.iter().map(|b| self.evaluate(b)).collect()
+    }
 
     /// Called between the workflow's stages with a fraction done and a
     /// sentence (progress for the HTTP job); the default ignores it.

@@ -90,6 +90,7 @@ impl QueueModel {
             substrate_element: self.substrate_element,
             u_max: Some(r.u_max),
             adhesion_work: (r.point.adhesion_work > 0.0).then_some(r.point.adhesion_work),
+            adhesion_range: r.point.adhesion_range,
             shear_strength: r.point.shear_strength,
             tip_contact: r.point.tip_contact,
             stop_at_snap: true,
@@ -98,10 +99,11 @@ impl QueueModel {
     }
 }
 
-impl ForceModel for QueueModel {
-    fn evaluate(&mut self, requests: &[Request]) -> anyhow::Result<Vec<SimCurve>> {
+impl QueueModel {
+    /// Submits one batch as a sweep; returns its id (None: empty batch).
+    fn submit(&mut self, requests: &[Request]) -> anyhow::Result<Option<i64>> {
         if requests.is_empty() {
-            return Ok(Vec::new());
+            return Ok(None);
         }
         let jobs: Vec<JobParams> = requests.iter().map(|r| self.job(r)).collect();
         for j in &jobs {
@@ -120,7 +122,6 @@ impl ForceModel for QueueModel {
             idempotency_key: None,
             jobs,
         };
-        let t = Instant::now();
         let submitted = self
             .runtime
             .block_on(store::submit(&self.db, new))
@@ -128,15 +129,28 @@ impl ForceModel for QueueModel {
         if let Some(w) = &self.wake {
             w.wake.notify_waiters();
         }
+        Ok(Some(submitted.sweep_id))
+    }
+
+    /// Waits for sweep `sweep_id` and reads its histories in job order.
+    fn wait(&mut self, sweep_id: Option<i64>) -> anyhow::Result<Vec<SimCurve>> {
+        let Some(sweep_id) = sweep_id else {
+            return Ok(Vec::new());
+        };
+        let t = Instant::now();
         let mut last_print = Instant::now();
         let rows = loop {
             let rows = self
                 .runtime
-                .block_on(store::sweep_jobs(&self.db, submitted.sweep_id))?;
+                .block_on(store::sweep_jobs(&self.db, sweep_id))?;
             if let Some(bad) = rows
                 .iter()
                 .find(|r| matches!(r.state(), JobState::Failed | JobState::Cancelled))
             {
+                // The batch is lost: do not let its other jobs run on.
+                let _ = self
+                    .runtime
+                    .block_on(store::cancel_sweep(&self.db, sweep_id));
                 anyhow::bail!(
                     "workflow job {} ({}) {}: {}",
                     bad.id,
@@ -160,7 +174,7 @@ impl ForceModel for QueueModel {
                     .count();
                 eprintln!(
                     "  sweep {}: {done} of {} jobs done, {running} running, {:.0} s",
-                    submitted.sweep_id,
+                    sweep_id,
                     rows.len(),
                     t.elapsed().as_secs_f64()
                 );
@@ -188,6 +202,23 @@ impl ForceModel for QueueModel {
                     normal: col("normal_force")?,
                 })
             })
+            .collect()
+    }
+}
+
+impl ForceModel for QueueModel {
+    fn evaluate(&mut self, requests: &[Request]) -> anyhow::Result<Vec<SimCurve>> {
+        let id = self.submit(requests)?;
+        self.wait(id)
+    }
+
+    /// All batches are submitted before any is waited for, so the pool
+    /// works on all of them at once.
+    fn evaluate_many(&mut self, batches: &[Vec<Request>]) -> Vec<anyhow::Result<Vec<SimCurve>>> {
+        let ids: Vec<anyhow::Result<Option<i64>>> =
+            batches.iter().map(|b| self.submit(b)).collect();
+        ids.into_iter()
+            .map(|id| id.and_then(|id| self.wait(id)))
             .collect()
     }
 
@@ -273,9 +304,13 @@ impl LocalService {
         m
     }
 
-    /// Stops claiming and waits for running jobs.
-    pub async fn stop(self) {
+    /// Stops claiming and waits for running jobs; with `abort`, stops them
+    /// too (they go back to the queue).
+    pub async fn stop(self, abort: bool) {
         let _ = self.stop.send(true);
+        if abort {
+            let _ = self._abort.send(true);
+        }
         let _ = self.pool.await;
         self.db.close().await;
     }

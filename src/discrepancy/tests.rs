@@ -16,18 +16,20 @@ fn forces(q: &Request, u: f64) -> (f64, f64) {
     let p = q.point;
     let g = p.shear_modulus;
     let s = (u - 0.1).max(0.0);
-    let rise = (s / 2.5).tanh();
+    // mu sets where the rise bends over (as A does), not the initial slope:
+    // G and mu are then separable, as in the simulations.
+    let (l_s, l_n) = (1.0 + 4.0 * p.mu, 3.0 - 2.0 * p.mu);
     let size = c.lx * c.hc / 2.8;
-    let mut shear = g * size * (0.4 + 1.2 * p.mu) * rise;
-    let mut normal = g * size * (1.1 - 0.8 * p.mu) * rise;
+    let mut shear = g * size * 0.35 * l_s * (s / l_s).tanh();
+    let mut normal = g * size * 0.3 * l_n * (s / l_n).tanh();
     let w = p.adhesion_work / g;
     let contact = (s / 0.4).tanh();
-    shear += g * 0.06 * w * (1.4 - c.lx) * contact;
+    shear += g * 0.05 * w * (1.1 - c.lx) * (s / 2.5).tanh();
     normal -= g * 0.02 * w * contact;
     let t = p.shear_strength / g;
     shear += g * 20.0 * t * c.lx * contact;
     if p.tip_contact && c.lz() > 0.9 {
-        normal += g * 0.3 * size * (s / 1.5).tanh();
+        normal += g * 0.2 * size * (s / 1.5).tanh();
     }
     (shear, normal)
 }
@@ -101,14 +103,23 @@ fn paper_configurations() -> Vec<(f64, f64)> {
     ]
 }
 
-// Null data: no effect named, mu within 0.03 of 0.4, G within 3%.
+// Null data: no effect named, mu within 0.03 of 0.4, G within 5% (the
+// rise-fit slopes of 2% noise data), and no candidate's calibrated gap
+// above the baseline's (p = 0 is on every candidate's surface).
 #[test]
 fn surrogate_null_data_name_no_effect() {
     let r = workflow(ModelPoint::baseline(0.4, 0.65), paper_configurations(), 11);
     assert_eq!(r.verdict, "none");
     assert!((r.parameters["mu"].value - 0.4).abs() < 0.03);
-    assert!((r.parameters["shear_modulus"].value / 0.65 - 1.0).abs() < 0.03);
+    assert!((r.parameters["shear_modulus"].value / 0.65 - 1.0).abs() < 0.05);
     assert!(r.gap_after <= r.gap_before + 1e-12);
+    for c in r.ranking.iter().filter(|c| c.applicable) {
+        assert!(
+            c.gap <= r.calibrated_gap + 1e-9,
+            "{c:?} vs {}",
+            r.calibrated_gap
+        );
+    }
 }
 
 // Hidden adhesion (W = 1 J/m^2 at G = 0.7): the baseline needs mu rising

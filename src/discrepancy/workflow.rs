@@ -42,7 +42,8 @@ pub struct Settings {
     /// Larger W makes the coarse runs unstable early (measured: W = 2 at
     /// l_x = 1, H_c = 2.8 stalls in a dynamic event at u = 1.47 mm).
     pub adhesion_nodes: Vec<f64>,
-    /// Range of adhesion of the candidate (mm): 0.05 (the sweep default).
+    /// Range of adhesion of the candidate (mm), not fitted:
+    /// [`super::model::ADHESION_RANGE`].
     pub adhesion_range: f64,
     /// tau0 nodes at G_ref (MPa), 0 first: 0, 0.004, 0.008.
     pub shear_strength_nodes: Vec<f64>,
@@ -61,7 +62,7 @@ impl Default for Settings {
             reference_shear_modulus: 0.65,
             mu_nodes: vec![0.3, 0.5, 0.7],
             adhesion_nodes: vec![0.0, 0.75, 1.5],
-            adhesion_range: 0.05,
+            adhesion_range: super::model::ADHESION_RANGE,
             shear_strength_nodes: vec![0.0, 0.004, 0.008],
             tip_lz: 0.9,
             evidence_bic: 10.0,
@@ -159,13 +160,13 @@ pub fn run(
     anyhow::ensure!(!obs.is_empty(), "no measured runs");
     let g_ref = settings.reference_shear_modulus;
     let nc = obs.len();
+    let at = |mu: f64, g: f64| ModelPoint {
+        adhesion_range: settings.adhesion_range,
+        ..ModelPoint::baseline(mu, g)
+    };
     // (a) Baseline nodes: every mu node for every configuration.
     calibration.progress(0.0, "baseline: simulating the mu nodes");
-    let base_points: Vec<ModelPoint> = settings
-        .mu_nodes
-        .iter()
-        .map(|&mu| ModelPoint::baseline(mu, g_ref))
-        .collect();
+    let base_points: Vec<ModelPoint> = settings.mu_nodes.iter().map(|&mu| at(mu, g_ref)).collect();
     let sims = calibration.evaluate(&requests(obs, &base_points, |_| true))?;
     let base_sims: Vec<Vec<SimCurve>> = sims.chunks(nc).map(<[SimCurve]>::to_vec).collect();
     let mut base_nodes = Vec::new();
@@ -216,21 +217,30 @@ pub fn run(
                 settings
                     .mu_nodes
                     .iter()
-                    .map(move |&mu| ModelPoint::baseline(mu, g_ref).with(effect, v))
+                    .map(move |&mu| at(mu, g_ref).with(effect, v))
             })
             .collect();
         let only =
             |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
         batches.push((effect, values, requests(obs, &points, only)));
     }
-    let all: Vec<Request> = batches.iter().flat_map(|b| b.2.iter().copied()).collect();
-    let mut sims = calibration.evaluate(&all)?.into_iter();
+    let lists: Vec<Vec<Request>> = batches.iter().map(|b| b.2.clone()).collect();
+    let outcomes = calibration.evaluate_many(&lists);
     let base_misfit = base.misfit;
     let base_bic = bic(&base_misfit, 2);
     let mut candidates = Vec::new();
     let mut fitted: BTreeMap<Effect, (Fit, Surface)> = BTreeMap::new();
-    for (effect, values, reqs) in &batches {
-        let mut curves: Vec<SimCurve> = sims.by_ref().take(reqs.len()).collect();
+    for ((effect, values, reqs), outcome) in batches.iter().zip(outcomes) {
+        let mut curves = match outcome {
+            Ok(c) => c,
+            Err(e) => {
+                candidates.push(Candidate::not_applicable(
+                    *effect,
+                    format!("not evaluated: its simulations failed: {e:#}"),
+                ));
+                continue;
+            }
+        };
         if reqs.is_empty() {
             candidates.push(Candidate::not_applicable(
                 *effect,
@@ -310,10 +320,10 @@ pub fn run(
     });
     // (d) Confirmation runs at the fitted values.
     calibration.progress(0.8, "confirming at the final mesh");
-    let base_point = ModelPoint::baseline(base.mu, base.scale * g_ref);
+    let base_point = at(base.mu, base.scale * g_ref);
     let improved_point = verdict.map(|e| {
         let (f, _) = &fitted[&e];
-        ModelPoint::baseline(f.mu, f.scale * g_ref).with(e, f.scale * f.p)
+        at(f.mu, f.scale * g_ref).with(e, f.scale * f.p)
     });
     let mut confirm = requests(obs, &[base_point], |_| true);
     if let Some(p) = improved_point {

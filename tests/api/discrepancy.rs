@@ -6,11 +6,11 @@ use super::helpers::{spawn_app, temp_dir};
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
 
-/// A ramp-shaped "measurement" of l_x = 1, H_c = 1.8 up to 1 mm past its
-/// origin: not physical, enough for the workflow's plumbing.
+/// A ramp-shaped "measurement" of l_x = 1, H_c = 1.8 up to 1.5 mm past its
+/// origin (1.5 mm): not physical, enough for the workflow's plumbing.
 fn ramp() -> String {
     let mut s = String::from("# lx = 1\n# hc = 1.8\n# speed = 0.05\n");
-    for i in 0..=150 {
+    for i in 0..=200 {
         let d = 0.01 * i as f64;
         let f = (d - 0.5).max(0.0);
         s.push_str(&format!("{d:.3}, {:.5}, {:.5}\n", 0.2 * f, 0.1 * f));
@@ -33,7 +33,7 @@ async fn bad_measured_files_get_422_with_file_and_line() {
     assert_eq!(v["code"], "invalid_measured_file");
     assert_eq!(v["field"], "files[bad.txt]");
     assert!(
-        v["message"].as_str().unwrap().contains("bad.txt, line 155"),
+        v["message"].as_str().unwrap().contains("bad.txt, line 205"),
         "{v}"
     );
     let r = post(json!({"files": []})).await;
