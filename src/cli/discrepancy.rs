@@ -69,7 +69,7 @@ pub struct SynthArgs {
     /// Work of adhesion W (J/m^2), 0 = none.
     #[arg(long, default_value_t = 0.0)]
     pub adhesion_work: f64,
-    /// Range of adhesion (mm); the workflow's candidate uses 0.1.
+    /// Range of adhesion (mm); the workflow's candidate uses 0.05.
     #[arg(long, default_value_t = crate::discrepancy::model::ADHESION_RANGE)]
     pub adhesion_range: f64,
     /// Interfacial shear strength tau0 (MPa).

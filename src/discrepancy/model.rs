@@ -62,12 +62,9 @@ pub struct ModelPoint {
     pub tip_contact: bool,
 }
 
-/// Range of adhesion of the candidate and of `spp synth` (mm): twice the
-/// sweep default. With 0.05 mm the coarse runs fail at first contact in
-/// some configurations (measured: l_x = 0.75, H_c = 2.8, mu = 0.7,
-/// W = 0.75 J/m^2, no convergence at u = 0.37 mm); a longer range lowers
-/// the peak adhesive traction 2 W / delta and the jump into contact.
-pub const ADHESION_RANGE: f64 = 0.1;
+/// Range of adhesion of the candidate and of `spp synth` (mm): the sweep
+/// default. Not fitted: the candidate's parameter is W.
+pub const ADHESION_RANGE: f64 = 0.05;
 
 impl ModelPoint {
     /// The baseline (Coulomb only) at `mu` and `shear_modulus`.

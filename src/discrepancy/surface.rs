@@ -77,6 +77,33 @@ impl Node {
     }
 }
 
+/// Local quadratic interpolation weights of the sorted `nodes` at `x`: the
+/// Lagrange weights of the three consecutive nodes nearest to `x` (all
+/// nodes when there are three or fewer), zero for the others. Local, so
+/// that added nodes sharpen the fit near them instead of making a global
+/// polynomial oscillate.
+pub fn local_weights(nodes: &[f64], x: f64) -> Vec<f64> {
+    let n = nodes.len();
+    if n <= 3 {
+        return lagrange(nodes, x);
+    }
+    let i = nodes.partition_point(|&v| v < x).clamp(1, n - 1);
+    // The window [k, k + 3) holding the bracket (i - 1, i) and the nearer
+    // outer neighbour.
+    let k = if i == 1 {
+        0
+    } else if i == n - 1 || (x - nodes[i - 2]) <= (nodes[i + 1] - x) {
+        i - 2
+    } else {
+        i - 1
+    };
+    let mut w = vec![0.0; n];
+    for (j, wj) in lagrange(&nodes[k..k + 3], x).into_iter().enumerate() {
+        w[k + j] = wj;
+    }
+    w
+}
+
 /// Lagrange weights of `nodes` at `x`.
 pub fn lagrange(nodes: &[f64], x: f64) -> Vec<f64> {
     (0..nodes.len())
@@ -191,8 +218,8 @@ pub fn phase_residuals(obs: &[Observed], pred: &Prediction) -> Vec<[Option<f64>;
 impl Surface {
     /// Prediction at (mu, p), interpolated.
     pub fn predict(&self, mu: f64, p: f64) -> Prediction {
-        let wm = lagrange(&self.mu, mu);
-        let wp = lagrange(&self.p, p);
+        let wm = local_weights(&self.mu, mu);
+        let wp = local_weights(&self.p, p);
         let n_config = self.nodes[0][0].shear.len();
         (0..n_config)
             .map(|c| {
@@ -217,7 +244,7 @@ impl Surface {
 
     /// Scale s = G / G_ref at (mu, p), interpolated.
     pub fn scale(&self, mu: f64, p: f64) -> f64 {
-        let (wm, wp) = (lagrange(&self.mu, mu), lagrange(&self.p, p));
+        let (wm, wp) = (local_weights(&self.mu, mu), local_weights(&self.p, p));
         let mut s = 0.0;
         for (i, row) in self.nodes.iter().enumerate() {
             for (j, node) in row.iter().enumerate() {
@@ -322,5 +349,13 @@ mod tests {
         let v: f64 = nodes.iter().zip(&w).map(|(x, w)| w * q(*x)).sum();
         assert!((v - q(0.52)).abs() < 1e-13);
         assert_eq!(lagrange(&[1.0], 7.0), vec![1.0]);
+        // Local weights on five nodes: three consecutive non-zero weights,
+        // exact for the quadratic, and the plain weights for three nodes.
+        let five = [0.3, 0.4, 0.45, 0.5, 0.7];
+        let w = local_weights(&five, 0.47);
+        assert_eq!(w.iter().filter(|&&v| v != 0.0).count(), 3);
+        let v: f64 = five.iter().zip(&w).map(|(x, w)| w * q(*x)).sum();
+        assert!((v - q(0.47)).abs() < 1e-13);
+        assert_eq!(local_weights(&nodes, 0.52), lagrange(&nodes, 0.52));
     }
 }

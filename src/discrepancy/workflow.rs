@@ -49,6 +49,11 @@ pub struct Settings {
     pub shear_strength_nodes: Vec<f64>,
     /// Tip-substrate contact changes nothing at or below this l_z: 0.9.
     pub tip_lz: f64,
+    /// Baseline refinement: at most this many mu nodes added at the
+    /// optimum (2), while it lies farther than `refine_tolerance` (0.015)
+    /// from every node.
+    pub refinements: usize,
+    pub refine_tolerance: f64,
     /// Delta BIC needed for a verdict: 10 ("very strong" on Kass and
     /// Raftery's scale).
     pub evidence_bic: f64,
@@ -65,6 +70,8 @@ impl Default for Settings {
             adhesion_range: super::model::ADHESION_RANGE,
             shear_strength_nodes: vec![0.0, 0.004, 0.008],
             tip_lz: 0.9,
+            refinements: 2,
+            refine_tolerance: 0.015,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,
         }
@@ -168,17 +175,42 @@ pub fn run(
     calibration.progress(0.0, "baseline: simulating the mu nodes");
     let base_points: Vec<ModelPoint> = settings.mu_nodes.iter().map(|&mu| at(mu, g_ref)).collect();
     let sims = calibration.evaluate(&requests(obs, &base_points, |_| true))?;
-    let base_sims: Vec<Vec<SimCurve>> = sims.chunks(nc).map(<[SimCurve]>::to_vec).collect();
+    let mut mu_nodes = settings.mu_nodes.clone();
+    let mut base_sims: Vec<Vec<SimCurve>> = sims.chunks(nc).map(<[SimCurve]>::to_vec).collect();
     let mut base_nodes = Vec::new();
     for chunk in &base_sims {
         base_nodes.push(Node::new(obs, chunk)?);
     }
-    let baseline = Surface {
-        mu: settings.mu_nodes.clone(),
+    let surface_of = |mu: &[f64], nodes: &[Node]| Surface {
+        mu: mu.to_vec(),
         p: vec![0.0],
-        nodes: base_nodes.iter().map(|n| vec![n.clone()]).collect(),
+        nodes: nodes.iter().map(|n| vec![n.clone()]).collect(),
     };
-    let base = fit_surface(obs, &baseline, 2);
+    let mut baseline = surface_of(&mu_nodes, &base_nodes);
+    let mut base = fit_surface(obs, &baseline, 2);
+    // Refinement: the forces need not be smooth in mu (the coarse runs can
+    // change contact mode between nodes: measured at l_x = 1, H_c = 2.8,
+    // where mu = 0.376 and 0.4 give normal forces 20% apart at u = 2.85),
+    // so a node is added at the optimum while it lies farther than
+    // `refine_tolerance` from every node, at most `refinements` times.
+    for _ in 0..settings.refinements {
+        let nearest = mu_nodes
+            .iter()
+            .map(|m| (m - base.mu).abs())
+            .fold(f64::MAX, f64::min);
+        if nearest <= settings.refine_tolerance {
+            break;
+        }
+        let mu = (base.mu / 0.005).round() * 0.005;
+        calibration.progress(0.15, &format!("baseline: refining at mu = {mu:.3}"));
+        let sims = calibration.evaluate(&requests(obs, &[at(mu, g_ref)], |_| true))?;
+        let k = mu_nodes.partition_point(|&m| m < mu);
+        mu_nodes.insert(k, mu);
+        base_nodes.insert(k, Node::new(obs, &sims)?);
+        base_sims.insert(k, sims);
+        baseline = surface_of(&mu_nodes, &base_nodes);
+        base = fit_surface(obs, &baseline, 2);
+    }
     // Each configuration's own best mu at the calibrated G.
     let own_mu: Vec<(f64, f64)> = (0..nc)
         .map(|c| {
@@ -188,7 +220,7 @@ pub fn run(
             };
             let (mu, _, _) = baseline.minimise(|mu, _| one(mu));
             // Its standard error from the curvature of this run's SSE.
-            let h = 0.01 * (settings.mu_nodes[settings.mu_nodes.len() - 1] - settings.mu_nodes[0]);
+            let h = 0.01 * (mu_nodes[mu_nodes.len() - 1] - mu_nodes[0]);
             let curv = (one(mu + h) - 2.0 * one(mu) + one(mu - h)) / (h * h);
             let m = misfits(&obs[c..=c], &baseline.predict(mu, 0.0)[c..=c])[0];
             let se = (2.0 * m.sse / (m.n.saturating_sub(1)).max(1) as f64 / curv).sqrt();
@@ -214,8 +246,7 @@ pub fn run(
         let points: Vec<ModelPoint> = values
             .iter()
             .flat_map(|&v| {
-                settings
-                    .mu_nodes
+                mu_nodes
                     .iter()
                     .map(move |&mu| at(mu, g_ref).with(effect, v))
             })
@@ -254,7 +285,7 @@ pub fn run(
         }
         // Node grid mu x [0, values...]; the 0 column is the baseline's.
         let mut grid: Vec<Vec<Node>> = base_nodes.iter().map(|n| vec![n.clone()]).collect();
-        let per_point = reqs.len() / (values.len() * settings.mu_nodes.len());
+        let per_point = reqs.len() / (values.len() * mu_nodes.len());
         for _ in values {
             for (i, row) in grid.iter_mut().enumerate() {
                 let chunk: Vec<SimCurve> = curves.drain(..per_point).collect();
@@ -290,7 +321,7 @@ pub fn run(
             (p, 3)
         };
         let surface = Surface {
-            mu: settings.mu_nodes.clone(),
+            mu: mu_nodes.clone(),
             p: p_nodes,
             nodes: grid,
         };
