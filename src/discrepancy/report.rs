@@ -174,6 +174,11 @@ pub struct Report {
     pub gap_after: f64,
     /// Overall gap of the calibrated baseline surrogate.
     pub calibrated_gap: f64,
+    /// Why a candidate with evidence on the nodes was not named (empty when
+    /// none was dismissed).
+    pub verdict_note: String,
+    /// The baseline's refinement steps (interpolated vs simulated gap).
+    pub baseline_refinements: Vec<String>,
     pub locate: Locate,
     pub configurations: Vec<ConfigReport>,
     /// The workflow's settings.
@@ -194,6 +199,12 @@ pub fn markdown(r: &Report) -> String {
          baseline, {:.4} with the final model.\n",
         r.verdict, r.gap_before, r.gap_after
     );
+    if !r.verdict_note.is_empty() {
+        let _ = writeln!(s, "{}\n", r.verdict_note);
+    }
+    for note in &r.baseline_refinements {
+        let _ = writeln!(s, "- baseline refinement at {note}");
+    }
     let _ = writeln!(
         s,
         "## Parameters\n\n| name | value | standard error | units |\n|---|---|---|---|"

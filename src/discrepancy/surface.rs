@@ -56,6 +56,15 @@ pub fn slope_scale(obs: &[Observed], curves: &[PreparedCurve]) -> (f64, Vec<f64>
 }
 
 impl Node {
+    /// The node's prediction for every configuration.
+    pub fn prediction(&self) -> Prediction {
+        self.shear
+            .iter()
+            .cloned()
+            .zip(self.normal.iter().cloned())
+            .collect()
+    }
+
     /// The node from simulated histories (one per configuration, in the
     /// order of `obs`); fails when a simulated curve cannot be aligned.
     pub fn new(obs: &[Observed], sims: &[super::model::SimCurve]) -> anyhow::Result<Node> {

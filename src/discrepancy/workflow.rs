@@ -50,8 +50,8 @@ pub struct Settings {
     /// Tip-substrate contact changes nothing at or below this l_z: 0.9.
     pub tip_lz: f64,
     /// Baseline refinement: at most this many mu nodes added at the
-    /// optimum (2), while it lies farther than `refine_tolerance` (0.015)
-    /// from every node.
+    /// optimum (3), until the interpolated and simulated gaps there agree
+    /// within `refine_tolerance` (0.1, relative).
     pub refinements: usize,
     pub refine_tolerance: f64,
     /// Delta BIC needed for a verdict: 10 ("very strong" on Kass and
@@ -70,8 +70,8 @@ impl Default for Settings {
             adhesion_range: super::model::ADHESION_RANGE,
             shear_strength_nodes: vec![0.0, 0.004, 0.008],
             tip_lz: 0.9,
-            refinements: 2,
-            refine_tolerance: 0.015,
+            refinements: 3,
+            refine_tolerance: 0.1,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,
         }
@@ -191,25 +191,32 @@ pub fn run(
     // Refinement: the forces need not be smooth in mu (the coarse runs can
     // change contact mode between nodes: measured at l_x = 1, H_c = 2.8,
     // where mu = 0.376 and 0.4 give normal forces 20% apart at u = 2.85),
-    // so a node is added at the optimum while it lies farther than
-    // `refine_tolerance` from every node, at most `refinements` times.
+    // so the optimum is simulated and becomes a node, and the fit is
+    // repeated, until the interpolated gap there agrees with the simulated
+    // one within `refine_tolerance` (relative), at most `refinements` times.
+    let mut refinement_notes = Vec::new();
     for _ in 0..settings.refinements {
-        let nearest = mu_nodes
-            .iter()
-            .map(|m| (m - base.mu).abs())
-            .fold(f64::MAX, f64::min);
-        if nearest <= settings.refine_tolerance {
+        let mu = (base.mu / 0.0025).round() * 0.0025;
+        if mu_nodes.iter().any(|m| (m - mu).abs() < 1e-9) {
             break;
         }
-        let mu = (base.mu / 0.005).round() * 0.005;
-        calibration.progress(0.15, &format!("baseline: refining at mu = {mu:.3}"));
+        calibration.progress(0.15, &format!("baseline: refining at mu = {mu:.4}"));
+        let interpolated = baseline.misfit(obs, mu, 0.0).gap();
         let sims = calibration.evaluate(&requests(obs, &[at(mu, g_ref)], |_| true))?;
+        let node = Node::new(obs, &sims)?;
+        let simulated = total(&misfits(obs, &node.prediction())).gap();
+        refinement_notes.push(format!(
+            "mu = {mu:.4}: interpolated gap {interpolated:.4}, simulated {simulated:.4}"
+        ));
         let k = mu_nodes.partition_point(|&m| m < mu);
         mu_nodes.insert(k, mu);
-        base_nodes.insert(k, Node::new(obs, &sims)?);
+        base_nodes.insert(k, node);
         base_sims.insert(k, sims);
         baseline = surface_of(&mu_nodes, &base_nodes);
         base = fit_surface(obs, &baseline, 2);
+        if (interpolated - simulated).abs() <= settings.refine_tolerance * simulated {
+            break;
+        }
     }
     // Each configuration's own best mu at the calibrated G.
     let own_mu: Vec<(f64, f64)> = (0..nc)
@@ -367,7 +374,25 @@ pub fn run(
         None => before_pred.clone(),
     };
     let before = misfits(obs, &before_pred);
-    let after = misfits(obs, &after_pred);
+    let mut after = misfits(obs, &after_pred);
+    let mut after_pred = after_pred;
+    // The named effect must also shrink the simulated gap clearly; an
+    // improvement seen only through the interpolation is not evidence.
+    let mut verdict = verdict;
+    let mut verdict_note = String::new();
+    if let Some(e) = verdict {
+        let (b, a) = (total(&before).gap(), total(&after).gap());
+        if a > (1.0 - settings.min_gap_reduction) * b {
+            verdict_note = format!(
+                "{} looked better on the interpolated nodes, but its confirmation runs gave a \
+                 gap of {a:.4} against the baseline's {b:.4}: not confirmed",
+                e.name()
+            );
+            verdict = None;
+            after = before.clone();
+            after_pred = before_pred.clone();
+        }
+    }
     let phases_after = phase_residuals(obs, &after_pred);
     let mut parameters = fit_parameters_base(&base, g_ref);
     if let Some(e) = verdict {
@@ -405,6 +430,8 @@ pub fn run(
         gap_before: total(&before).gap(),
         gap_after: total(&after).gap(),
         calibrated_gap: base_gap,
+        verdict_note,
+        baseline_refinements: refinement_notes,
         locate,
         configurations,
         settings: format!("{settings:?}"),
