@@ -4,6 +4,20 @@
 //! and nothing else (its own, fresh data directory for its simulations).
 //! Coarse meshes (s = 0.75 mm, substrate elements up to 2 mm), the
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
+//!
+//! Status (measured on the shared 2-core machine, load about 9): the null
+//! case takes 470 s for the workflow (42 jobs) plus 33 s for synth, and
+//! FAILS today: mu is recovered as 0.30, not 0.4 +- 0.03. The coarse SPP
+//! response is not smooth in mu at l_x = 1, H_c = 2.8: mu = 0.4 follows one
+//! branch (F_n = 0.081 -> 0.107 N from u = 1.05 to 1.25 mm) while mu = 0.3,
+//! 0.375, 0.45 and 0.5 follow another with a kink there (0.091 -> 0.128 N
+//! at mu = 0.45), so no interpolation over mu nodes reaches the data made
+//! at 0.4. The tau0 candidate cannot be evaluated: its run at l_x = 0.75,
+//! H_c = 2.8, mu = 0.7, tau0 = 0.004 MPa fails at u = 0.37 mm ("line
+//! search found no decrease from 1.283e-9 N", below the absolute force
+//! floor). The hidden-adhesion and tip cases were not run to the end
+//! (estimated 130 and 60 jobs). Hence ignored; run them with
+//! `cargo test --test discrepancy -- --ignored --nocapture`.
 
 use serde_json::Value;
 use std::path::Path;
@@ -60,7 +74,7 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "slow: see the measured time in the report of the run that added it"]
+#[ignore = "slow (about 130 coarse jobs), not yet run to the end: see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -86,7 +100,7 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
 }
 
 #[test]
-#[ignore = "slow: see the measured time in the report of the run that added it"]
+#[ignore = "slow (about 60 coarse jobs), not yet run to the end: see the module docs"]
 fn hidden_tip_contact_is_located_at_lz_1_and_named() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -113,7 +127,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "slow: see the measured time in the report of the run that added it"]
+#[ignore = "500 s on the shared machine, fails today (mu 0.30): see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
