@@ -17,7 +17,7 @@ use spp_solver::spp::{run_spp, SppParams};
 
 /// Driver travel (mm): the pillars touch at u = 0.1 mm; at l_z = 1 the
 /// tip-substrate contact adds the most normal force near u = 1 mm
-/// (measured to 3 mm: +120% at u = 0.65, +20% at 1.05, +14% at 3).
+/// (measured to 3 mm: F_n +120% at u = 0.65, +90% at 1.05, +14% at 3).
 const U_MAX: f64 = 2.0;
 
 /// Per increment: (u, shear force, normal force, tip-substrate contact
@@ -130,7 +130,8 @@ fn tip_substrate_contact_changes_nothing_below_lz_09_and_adds_force_at_lz_1() {
     assert!(ds < 1e-4 && dn < 1e-4, "l_z = 0.9 changed: {ds}, {dn}");
     // At l_z = 1 the tips press on the substrates and the substrates are
     // pushed apart harder: the normal force grows by more than 5% of its
-    // peak (measured: about 20% near u = 1 mm).
+    // peak (measured: 40% of the peak F_n at u = 1.4 mm; 32 s for the four
+    // runs).
     assert!(most_points > 0, "no tip-substrate contact at l_z = 1");
     assert!(
         added > 0.05,
