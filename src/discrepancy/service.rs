@@ -236,7 +236,7 @@ pub struct LocalService {
     pub settings: Settings,
     pub handle: Arc<PoolHandle>,
     stop: watch::Sender<bool>,
-    _abort: watch::Sender<bool>,
+    abort: watch::Sender<bool>,
     pool: tokio::task::JoinHandle<()>,
     _lock: std::fs::File,
 }
@@ -285,7 +285,7 @@ impl LocalService {
             settings,
             handle,
             stop,
-            _abort: abort,
+            abort,
             pool,
             _lock: lock,
         })
@@ -309,7 +309,7 @@ impl LocalService {
     pub async fn stop(self, abort: bool) {
         let _ = self.stop.send(true);
         if abort {
-            let _ = self._abort.send(true);
+            let _ = self.abort.send(true);
         }
         let _ = self.pool.await;
         self.db.close().await;
