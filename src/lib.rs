@@ -3,7 +3,9 @@
 
 pub mod cli;
 pub mod config;
+pub mod discrepancy;
 pub mod http;
+pub mod measured;
 pub mod params;
 pub mod peer;
 pub mod plot;

@@ -31,6 +31,12 @@ enum Command {
     BenchNewton(cli::bench::BenchArgs),
     /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
     Serve(cli::serve::ServeArgs),
+    /// Find where simulations and measurements disagree and which missing
+    /// effect explains it; writes report.json, report.md and SVG plots.
+    Discrepancy(cli::discrepancy::DiscrepancyArgs),
+    /// Write measured-like tribometer files from simulations with chosen
+    /// effects, noise and an unknown displacement origin.
+    Synth(cli::discrepancy::SynthArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -42,5 +48,7 @@ fn main() -> anyhow::Result<()> {
         Command::PeerCompare(args) => cli::peer_compare::run(args),
         Command::PeerLocking(args) => cli::peer_locking::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Discrepancy(args) => cli::discrepancy::run_discrepancy(args),
+        Command::Synth(args) => cli::discrepancy::run_synth(args),
     }
 }

@@ -50,6 +50,9 @@ pub struct JobArgs {
     /// Contact between each pillar tip and the opposite substrate.
     #[arg(long)]
     pub tip_contact: bool,
+    /// Finish at the onset of the snap (the quasi-static part only).
+    #[arg(long)]
+    pub stop_at_snap: bool,
 }
 
 impl JobArgs {
@@ -69,6 +72,7 @@ impl JobArgs {
             adhesion_range: self.adhesion_range,
             shear_strength: self.shear_strength,
             tip_contact: self.tip_contact,
+            stop_at_snap: self.stop_at_snap,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Subcommands of the `spp` binary.
 
 pub mod bench;
+pub mod discrepancy;
 pub mod export_inp;
 pub mod geometry;
 pub mod job_args;
