@@ -15,8 +15,12 @@
 //! at 0.4. The tau0 candidate cannot be evaluated: its run at l_x = 0.75,
 //! H_c = 2.8, mu = 0.7, tau0 = 0.004 MPa fails at u = 0.37 mm ("line
 //! search found no decrease from 1.283e-9 N", below the absolute force
-//! floor). The hidden-adhesion and tip cases were not run to the end
-//! (estimated 130 and 60 jobs). Hence ignored; run them with
+//! floor). The hidden tip-substrate contact case (15 s synth, 419 s and 46
+//! jobs for the workflow, load about 5) names `tip_substrate_contact`
+//! (gap 0.102 -> 0.077 confirmed) but FAILS the location check: the largest
+//! structural misfit is the l_x = 1, H_c = 2.8 run (the branch above), not
+//! the l_z = 1 run. The hidden-adhesion case was not run to the end here
+//! (about 130 jobs). Hence ignored; run them with
 //! `cargo test --test discrepancy -- --ignored --nocapture`.
 
 use serde_json::Value;
@@ -100,7 +104,7 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
 }
 
 #[test]
-#[ignore = "slow (about 60 coarse jobs), not yet run to the end: see the module docs"]
+#[ignore = "435 s on the shared machine, fails today (located at l_x = 1, H_c = 2.8): see the module docs"]
 fn hidden_tip_contact_is_located_at_lz_1_and_named() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
