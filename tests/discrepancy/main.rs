@@ -19,8 +19,11 @@
 //! jobs for the workflow, load about 5) names `tip_substrate_contact`
 //! (gap 0.102 -> 0.077 confirmed) but FAILS the location check: the largest
 //! structural misfit is the l_x = 1, H_c = 2.8 run (the branch above), not
-//! the l_z = 1 run. The hidden-adhesion case was not run to the end here
-//! (about 130 jobs). Hence ignored; run them with
+//! the l_z = 1 run. The hidden-adhesion case (W = 1 J/m^2, u to 3 mm):
+//! synth 128 s; the workflow was stopped after 20 min with its baseline (24
+//! jobs) and adhesion nodes (48 jobs) done, because tau0 candidate runs
+//! crawl (l_x = 1, H_c = 1.8, mu = 0.5, tau0 = 0.004 MPa: 1443 increments
+//! to u = 0.77 mm). Hence ignored; run them with
 //! `cargo test --test discrepancy -- --ignored --nocapture`.
 
 use serde_json::Value;
