@@ -6,6 +6,7 @@ use spp_solver::contact::law::InterfaceLaw;
 use spp_solver::contact::search::SearchParams;
 use spp_solver::contact::surface::ContactSurface;
 use spp_solver::contact::{ContactPair, ContactParams};
+use spp_solver::element::solid::Formulation;
 use spp_solver::linalg::{SparseCholesky, SparseLu};
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::{block, Mesh};
@@ -13,7 +14,7 @@ use spp_solver::nonlinear::{
     newton_solve, solve_incrementally, Control, IncrementReport, IncrementSettings,
     IncrementalSystem, NewtonSettings, Observer, StaticSolution,
 };
-use spp_solver::problem::Problem;
+use spp_solver::problem::{prescribe, ContactSet, Prescribed, Problem};
 
 /// Solves a solid problem with LDL^T, collecting the increment reports.
 pub fn solve(
@@ -154,4 +155,53 @@ pub fn two_blocks(
     let mut m = body_block(bottom.0, bottom.1, bottom.2, 0);
     m.append(body_block(top.0, top.1, top.2, 1));
     m
+}
+
+/// The block-on-flat sliding set-up of the Coulomb and shear-strength tests:
+/// a 0.6 x 0.6 x 0.3 mm block (0.12 mm elements) pressed 0.01 mm into a
+/// 1.0 x 1.5 x 0.3 mm flat (0.125 mm elements; the surfaces' meshes do not
+/// match), two half passes with `law`, penalties 50 E / h (h = 0.12 mm).
+/// Solves the press and begins the slide stage (top face `slide` mm along
+/// y). Returns the problem, the pressed state and the top face's nodes.
+pub fn pressed_block_on_flat(
+    law: impl FnOnce(f64) -> InterfaceLaw,
+    slide: f64,
+) -> (Problem<NeoHooke>, Vec<f64>, Vec<usize>) {
+    let mesh = two_blocks(
+        ([-0.5, -0.45, -0.3], [1.0, 1.5, 0.3], [8, 12, 3]),
+        ([-0.3, -0.3, 0.0], [0.6, 0.6, 0.3], [5, 5, 2]),
+    );
+    let m = NeoHooke::PDMS;
+    let (base, top) = (
+        mesh.node_sets["zmin0"].clone(),
+        mesh.node_sets["zmax1"].clone(),
+    );
+    let mut bc: Vec<Prescribed> = (0..3).flat_map(|c| prescribe(&base, c, 0.0)).collect();
+    bc.extend(prescribe(&top, 0, 0.0));
+    bc.extend(prescribe(&top, 1, 0.0));
+    bc.extend(prescribe(&top, 2, -0.01));
+    bc.sort_by_key(|p| p.dof);
+    let contact = ContactSet::new(
+        ContactParams {
+            law: law(50.0 * m.youngs_modulus() / 0.12),
+            search: SearchParams::default(),
+        },
+        two_half_passes(&mesh, "zmax0", "zmin1"),
+    );
+    let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
+    let n = p.dofs().n_free();
+    let press = IncrementSettings {
+        initial_step: 0.5,
+        ..Default::default()
+    };
+    let u = solve_lu(
+        &mut p,
+        vec![0.0; n],
+        contact_newton(),
+        press,
+        &mut accept_all,
+    )
+    .u;
+    p.begin_stage(&prescribe(&top, 1, slide).collect::<Vec<_>>());
+    (p, u, top)
 }

@@ -11,11 +11,10 @@
 
 use std::time::Instant;
 
-use super::common::{contact_newton, coulomb, solve_lu, two_blocks, two_half_passes};
-use spp_solver::element::solid::Formulation;
+use super::common::{contact_newton, coulomb, pressed_block_on_flat, solve_lu};
 use spp_solver::material::NeoHooke;
 use spp_solver::nonlinear::{Control, IncrementReport, IncrementSettings, NewtonSettings};
-use spp_solver::problem::{prescribe, ContactSet, Prescribed, Problem};
+use spp_solver::problem::Problem;
 
 /// Prescribed slide of stage 2 (mm).
 const SLIDE: f64 = 0.25;
@@ -25,47 +24,9 @@ const STEADY: f64 = 0.05;
 
 /// Per full-slip increment: (slide, tangential reaction / (mu N), CS/CN / mu).
 fn slide(mu: f64) -> Vec<(f64, f64, f64)> {
-    let h = 0.12;
-    // Base x in [-0.5, 0.5], y in [-0.45, 1.05], z in [-0.3, 0], 0.125 mm
-    // elements; the block on top at x, y in [-0.3, 0.3], 0.12 mm elements:
-    // the surfaces' meshes do not match.
-    let mesh = two_blocks(
-        ([-0.5, -0.45, -0.3], [1.0, 1.5, 0.3], [8, 12, 3]),
-        ([-0.3, -0.3, 0.0], [0.6, 0.6, 0.3], [5, 5, 2]),
-    );
-    let m = NeoHooke::PDMS;
-    let e = m.youngs_modulus();
-    let (base, top) = (
-        mesh.node_sets["zmin0"].clone(),
-        mesh.node_sets["zmax1"].clone(),
-    );
-    let mut bc: Vec<Prescribed> = (0..3).flat_map(|c| prescribe(&base, c, 0.0)).collect();
-    bc.extend(prescribe(&top, 0, 0.0));
-    bc.extend(prescribe(&top, 1, 0.0));
-    bc.extend(prescribe(&top, 2, -0.01));
-    bc.sort_by_key(|p| p.dof);
     // Penalties 50 E / h (normal and tangential): penetration p / eps_N is
     // about 3e-5 mm, 0.3% of the press; it does not enter Coulomb's ratio.
-    let eps = 50.0 * e / h;
-    let contact = ContactSet::new(
-        coulomb(eps, eps, mu),
-        two_half_passes(&mesh, "zmax0", "zmin1"),
-    );
-    let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
-    let n = p.dofs().n_free();
-    let press = IncrementSettings {
-        initial_step: 0.5,
-        ..Default::default()
-    };
-    let u = solve_lu(
-        &mut p,
-        vec![0.0; n],
-        contact_newton(),
-        press,
-        &mut super::common::accept_all,
-    )
-    .u;
-    p.begin_stage(&prescribe(&top, 1, SLIDE).collect::<Vec<_>>());
+    let (mut p, u, top) = pressed_block_on_flat(|eps| coulomb(eps, eps, mu).law, SLIDE);
     let mut out = Vec::new();
     let mut penetration: f64 = 0.0;
     let mut obs = |p: &Problem<NeoHooke>, _: &[f64], r: &IncrementReport| {

@@ -8,14 +8,11 @@
 
 use std::time::Instant;
 
-use super::common::{contact_newton, solve_lu, two_blocks, two_half_passes};
+use super::common::{contact_newton, pressed_block_on_flat, solve_lu};
 use spp_solver::contact::law::InterfaceLaw;
-use spp_solver::contact::search::SearchParams;
-use spp_solver::contact::ContactParams;
-use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::nonlinear::{Control, IncrementReport, IncrementSettings, NewtonSettings};
-use spp_solver::problem::{prescribe, ContactSet, Prescribed, Problem};
+use spp_solver::problem::Problem;
 
 const MU: f64 = 0.2;
 /// tau0 (MPa).
@@ -27,50 +24,16 @@ const STEADY: f64 = 0.05;
 #[test]
 fn shear_strength_adds_tau0_times_the_contact_area_to_the_sliding_force() {
     let t = Instant::now();
-    let mesh = two_blocks(
-        ([-0.5, -0.45, -0.3], [1.0, 1.5, 0.3], [8, 12, 3]),
-        ([-0.3, -0.3, 0.0], [0.6, 0.6, 0.3], [5, 5, 2]),
-    );
-    let m = NeoHooke::PDMS;
-    let (base, top) = (
-        mesh.node_sets["zmin0"].clone(),
-        mesh.node_sets["zmax1"].clone(),
-    );
-    let mut bc: Vec<Prescribed> = (0..3).flat_map(|c| prescribe(&base, c, 0.0)).collect();
-    bc.extend(prescribe(&top, 0, 0.0));
-    bc.extend(prescribe(&top, 1, 0.0));
-    bc.extend(prescribe(&top, 2, -0.01));
-    bc.sort_by_key(|p| p.dof);
-    let eps = 50.0 * m.youngs_modulus() / 0.12;
-    let law = InterfaceLaw {
-        penalty_normal: eps,
-        penalty_tangential: eps,
-        friction_coefficient: MU,
-        shear_strength: TAU0,
-        adhesion: None,
-    };
-    let contact = ContactSet::new(
-        ContactParams {
-            law,
-            search: SearchParams::default(),
+    let (mut p, u, top) = pressed_block_on_flat(
+        |eps| InterfaceLaw {
+            penalty_normal: eps,
+            penalty_tangential: eps,
+            friction_coefficient: MU,
+            shear_strength: TAU0,
+            adhesion: None,
         },
-        two_half_passes(&mesh, "zmax0", "zmin1"),
+        SLIDE,
     );
-    let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
-    let n = p.dofs().n_free();
-    let press = IncrementSettings {
-        initial_step: 0.5,
-        ..Default::default()
-    };
-    let u = solve_lu(
-        &mut p,
-        vec![0.0; n],
-        contact_newton(),
-        press,
-        &mut super::common::accept_all,
-    )
-    .u;
-    p.begin_stage(&prescribe(&top, 1, SLIDE).collect::<Vec<_>>());
     // Per full-slip increment: (slide, Q / (mu N + tau0 A), CS / (mu CN +
     // tau0 A), tau0 A / (mu N)).
     let mut rows: Vec<(f64, f64, f64, f64)> = Vec::new();
