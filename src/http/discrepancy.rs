@@ -102,17 +102,7 @@ pub async fn create(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<impl IntoResponse, ApiError> {
     let limit = state.settings.max_body_bytes;
-    let body = body.map_err(|r| {
-        if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                "body_too_large",
-                format!("the request body is larger than the limit of {limit} bytes"),
-            )
-        } else {
-            ApiError::new(StatusCode::BAD_REQUEST, "unreadable_body", r.body_text())
-        }
-    })?;
+    let body = body.map_err(|r| ApiError::body_rejection(r, limit))?;
     let body: DiscrepancyBody = serde_json::from_slice(&body).map_err(|e| {
         ApiError::unprocessable(
             "invalid_body",
