@@ -41,7 +41,7 @@ use super::surface::{facet_normal, facet_point, facet_shape, facet_tangents};
 /// Number of unknowns of one contribution (8 nodes x 3).
 pub const NDOF: usize = 24;
 
-type D = Dual<NDOF>;
+pub(crate) type D = Dual<NDOF>;
 
 /// History of a point, expressed on the master facet of this evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -110,18 +110,58 @@ pub fn point_contribution(
     residual: &mut [f64; NDOF],
     tangent: &mut [f64; NDOF * NDOF],
 ) -> PointOutput {
-    residual.fill(0.0);
-    tangent.fill(0.0);
-    let xs: [V3<D>; 4] = std::array::from_fn(|a| {
+    let (xs, xm) = nodes_as_unknowns(input);
+    let sxi = input.slave_xi.map(D::cst);
+    let anchor = input.history.anchor.map(|a| a.map(D::cst));
+    contribution_at(
+        &xs,
+        &xm,
+        sxi,
+        D::cst(input.weight),
+        anchor,
+        input,
+        law,
+        residual,
+        tangent,
+    )
+}
+
+/// The 8 facet nodes of `input` as dual numbers: the 24 unknowns q.
+pub(crate) fn nodes_as_unknowns(input: &KernelInput) -> ([V3<D>; 4], [V3<D>; 4]) {
+    let xs = std::array::from_fn(|a| {
         std::array::from_fn(|i| D::variable(input.slave_nodes[a][i], 3 * a + i))
     });
-    let xm: [V3<D>; 4] = std::array::from_fn(|a| {
+    let xm = std::array::from_fn(|a| {
         std::array::from_fn(|i| D::variable(input.master_nodes[a][i], 12 + 3 * a + i))
     });
-    let [s0, s1] = input.slave_xi.map(D::cst);
+    (xs, xm)
+}
+
+/// [`point_contribution`] at a slave point whose natural coordinates `sxi`,
+/// rule weight `weight` and anchor coordinates `anchor` (on the master
+/// facet) may themselves depend on the unknowns (a segment point, whose
+/// position follows the cut between the facets and whose anchor is
+/// interpolated at that position); `input.slave_xi`, `input.weight` and
+/// `input.history.anchor` are not used.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn contribution_at(
+    xs: &[V3<D>; 4],
+    xm: &[V3<D>; 4],
+    sxi: [D; 2],
+    weight: D,
+    anchor: Option<[D; 2]>,
+    input: &KernelInput,
+    law: &InterfaceLaw,
+    residual: &mut [f64; NDOF],
+    tangent: &mut [f64; NDOF * NDOF],
+) -> PointOutput {
+    residual.fill(0.0);
+    tangent.fill(0.0);
+    let (xs, xm) = (*xs, *xm);
+    let [s0, s1] = sxi;
     let x_s = facet_point(&xs, s0, s1);
     let (b1, b2) = facet_tangents(&xs, s0, s1);
-    let w = super::dual::norm(super::dual::cross(b1, b2)) * input.weight;
+    let w = super::dual::norm(super::dual::cross(b1, b2)) * weight;
 
     let proj = project_on_facet(&input.master_nodes, vals(x_s), Some(input.master_xi_guess));
     let xi = refine_dual(&xm, x_s, proj.xi);
@@ -158,9 +198,9 @@ pub fn point_contribution(
         return out;
     }
 
-    let (t_t, state) = match h.anchor {
+    let (t_t, state) = match anchor {
         Some(xa) if p.v > 0.0 => {
-            let x_a = facet_point(&xm, D::cst(xa[0]), D::cst(xa[1]));
+            let x_a = facet_point(&xm, xa[0], xa[1]);
             friction_return_map(tangential_part(n, sub(x_s, x_a)), p, law)
         }
         // No history: no tangential gap in this increment.

@@ -25,6 +25,7 @@ pub mod law;
 pub mod projection;
 pub mod resultants;
 pub mod search;
+pub mod segments;
 pub mod surface;
 
 use rayon::prelude::*;
@@ -34,6 +35,7 @@ use kernel::{point_contribution, KernelInput, PointHistory, PointOutput, NDOF};
 use law::{adhesive_range, ContactState, InterfaceLaw};
 use projection::{project_on_facet, FacetProjection};
 use search::{MasterGrid, SearchParams};
+use segments::Candidate;
 use surface::{facet_normal, facet_point, ContactSurface};
 
 pub use resultants::{resultants, ContactResultants};
@@ -72,10 +74,26 @@ pub struct ContactPair {
     pub weight: f64,
     /// Gauss points per direction on each slave facet (default 2).
     pub gauss_order: usize,
+    /// How the tractions are integrated (default Gauss points).
+    pub integration: Integration,
     /// Body that owns the slave surface (SPP: 0 bottom, 1 top).
     pub slave_body: u8,
     /// Body that owns the master surface.
     pub master_body: u8,
+}
+
+/// Integration of the normal traction over the slave surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integration {
+    /// The slave facet's Gauss points, each against its closest master
+    /// facet (fails the patch test on non-matching meshes).
+    #[default]
+    GaussPoints,
+    /// Segment-to-segment where the facets face each other, Gauss points at
+    /// rims ([`segments`]); the friction history stays on the Gauss points.
+    /// Passes the patch test; with a stiff penalty its many points
+    /// over-constrain curved contact (see [`segments`]).
+    Segments,
 }
 
 impl ContactPair {
@@ -92,6 +110,7 @@ impl ContactPair {
             master,
             weight,
             gauss_order: 2,
+            integration: Integration::GaussPoints,
             slave_body,
             master_body,
         }
@@ -99,6 +118,11 @@ impl ContactPair {
     /// Number of slave integration points (length of the state vector).
     pub fn n_points(&self) -> usize {
         self.slave.n_points(self.gauss_order)
+    }
+    /// The same pair with normal traction `integration`.
+    pub fn with_integration(mut self, integration: Integration) -> Self {
+        self.integration = integration;
+        self
     }
     /// Fresh history for every slave point.
     pub fn initial_states(&self) -> Vec<PointState> {
@@ -109,7 +133,7 @@ impl ContactPair {
 /// One active point's contribution, ready to be scattered.
 #[derive(Clone, Copy, Debug)]
 pub struct PointContribution {
-    /// Slave integration point index.
+    /// Slave integration point index (`usize::MAX` for a segment point).
     pub point: usize,
     /// Global nodes: 4 slave-facet nodes, then 4 master-facet nodes.
     pub nodes: [usize; 8],
@@ -154,7 +178,7 @@ pub struct ContactAssembly {
 }
 
 /// Express a master material point on facet `f` (extrapolating if needed).
-fn on_facet(
+pub(crate) fn on_facet(
     mp: Option<MasterPoint>,
     f: usize,
     master: &ContactSurface,
@@ -184,7 +208,26 @@ pub fn evaluate(
 ) {
     let mut assignment = Vec::new();
     assign(pair, x, params, &mut assignment);
-    evaluate_assigned(pair, x, states, params, &assignment, out);
+    let mut plan = Vec::new();
+    plan_segments(pair, x, states, &assignment, &mut plan);
+    evaluate_assigned(pair, x, states, params, &assignment, &plan, out);
+}
+
+/// The segment plan of a pair (see [`segments::plan`]): for each slave
+/// facet the master facets it is cut against, from the Gauss-point
+/// assignment and the committed anchors; empty for a pair integrated by
+/// Gauss points. Made again whenever the assignment or the anchors change.
+pub fn plan_segments(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &[PointState],
+    assignment: &[Option<(usize, FacetProjection)>],
+    out: &mut Vec<Vec<Candidate>>,
+) {
+    match pair.integration {
+        Integration::GaussPoints => out.clear(),
+        Integration::Segments => segments::plan(pair, x, states, assignment, out),
+    }
 }
 
 /// Contact search alone: for each slave point, its master facet (or none)
@@ -240,13 +283,18 @@ pub const ASSIGNED_EDGE_TOLERANCE: f64 = 1.0;
 /// (from [`assign`]): within an increment the facet of each point stays the
 /// same, so the residual is a smooth function of the positions and Newton
 /// converges; the caller re-assigns after convergence and iterates if the
-/// assignment changed (an active-set loop).
+/// assignment changed (an active-set loop). With a segment `plan` (from
+/// [`plan_segments`], empty for Gauss points) the planned slave facets are
+/// cut against their candidate master facets at the current positions and
+/// their forces come from the segment points; their Gauss points are
+/// evaluated for the history and the outputs only (not assembled).
 pub fn evaluate_assigned(
     pair: &ContactPair,
     x: &[[f64; 3]],
     states: &[PointState],
     params: &ContactParams,
     assignment: &[Option<(usize, FacetProjection)>],
+    plan: &[Vec<Candidate>],
     out: &mut ContactAssembly,
 ) {
     assert_eq!(states.len(), pair.n_points(), "one state per slave point");
@@ -257,6 +305,8 @@ pub fn evaluate_assigned(
     );
     let law = &params.law;
     let order = pair.gauss_order;
+    let per = order * order;
+    let cut = |f: usize| plan.get(f).is_some_and(|c| !c.is_empty());
     out.points.resize(pair.n_points(), PointResult::default());
     out.points.par_iter_mut().enumerate().for_each(|(p, res)| {
         let (f, xi, _) = pair.slave.integration_point(p, order);
@@ -283,8 +333,8 @@ pub fn evaluate_assigned(
             pr.gap * law.penalty_normal < states[p].lambda_n || pr.gap < adhesive_range(law)
         })
     }));
-    out.contributions
-        .resize(out.active.len(), PointContribution::default());
+    let ng = out.active.len();
+    out.contributions.resize(ng, PointContribution::default());
     let points = &out.points;
     out.contributions
         .par_iter_mut()
@@ -310,8 +360,13 @@ pub fn evaluate_assigned(
             c.nodes = [s[0], s[1], s[2], s[3], m[0], m[1], m[2], m[3]];
             c.output = point_contribution(&input, law, &mut c.residual, &mut c.tangent);
         });
-    for c in &out.contributions {
+    for c in &out.contributions[..ng] {
         out.points[c.point].output = c.output;
+    }
+    if !plan.is_empty() {
+        // Gauss points of cut facets: history and outputs only.
+        out.contributions.retain(|c| !cut(c.point / per));
+        segments::contributions(pair, x, plan, law, &mut out.contributions);
     }
 }
 

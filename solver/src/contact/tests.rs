@@ -68,9 +68,16 @@ fn params(mu: f64) -> ContactParams {
 // Patch test: flat non-matching surfaces (master 5 x 4 facets of 0.4 mm,
 // slave 3 x 3 jittered facets, offset) with uniform penetration g. The
 // pressure is uniform and 2 x 2 Gauss integrates the flat bilinear facets
-// exactly, so force = eps_N g A and zero moment hold to rounding: 1e-10.
+// exactly, so force = eps_N g A and zero moment hold to rounding: 1e-10;
+// for both integrations (segments: exact by construction).
 #[test]
 fn patch_test_transmits_a_uniform_pressure_between_non_matching_surfaces() {
+    for integration in [Integration::GaussPoints, Integration::Segments] {
+        uniform_penetration_patch(integration);
+    }
+}
+
+fn uniform_penetration_patch(integration: Integration) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut x = Vec::new();
     let master = flat_grid(
@@ -94,13 +101,15 @@ fn patch_test_transmits_a_uniform_pressure_between_non_matching_surfaces() {
         0.08,
         &mut rng,
     );
-    let pair = ContactPair::new(slave, master, 1.0, 1, 0);
+    let pair = ContactPair::new(slave, master, 1.0, 1, 0).with_integration(integration);
     let prm = params(0.4);
     let states = pair.initial_states();
     let mut asm = ContactAssembly::default();
     evaluate(&pair, &x, &states, &prm, &mut asm);
     let f = prm.law.penalty_normal * g * 1.2;
-    assert_eq!(asm.contributions.len(), pair.n_points());
+    if integration == Integration::GaussPoints {
+        assert_eq!(asm.contributions.len(), pair.n_points());
+    }
     let (mut slave_f, mut master_f, mut moment) = ([0.0; 3], [0.0; 3], [0.0; 3]);
     let c = [0.95, 0.8, 0.0];
     for pc in &asm.contributions {
@@ -122,9 +131,18 @@ fn patch_test_transmits_a_uniform_pressure_between_non_matching_surfaces() {
     let e_master = norm(sub(master_f, [0.0, 0.0, -f])) / f;
     let e_moment = norm(moment) / f;
     println!(
-        "patch: force errors {e_slave:.1e} (slave) {e_master:.1e} (master), moment {e_moment:.1e}"
+        "patch, {integration:?}: force errors {e_slave:.1e} (slave) {e_master:.1e} (master), \
+         moment {e_moment:.1e}"
     );
-    assert!(e_slave < 1e-10 && e_master < 1e-10 && e_moment < 1e-10);
+    // Segments on the jittered (non-parallelogram) slave facets: the master
+    // edges' images in the slave's natural coordinates are slightly curved
+    // and the 3-point rule is exact to degree 2 only, so the moment carries
+    // a quadrature error (measured 3.2e-7); the forces stay exact.
+    let moment_tolerance = match integration {
+        Integration::GaussPoints => 1e-10,
+        Integration::Segments => 1e-6,
+    };
+    assert!(e_slave < 1e-10 && e_master < 1e-10 && e_moment < moment_tolerance);
     let r = resultants(&pair, &asm, 0);
     assert!((r.contact_normal_force() - f).abs() < 1e-10 * f);
     assert!(r.contact_shear_force() < 1e-12 * f);
@@ -254,8 +272,7 @@ fn assemble(asm: &ContactAssembly, n_dofs: usize) -> (Vec<f64>, Vec<f64>) {
 // assembled tangent matches central differences (h = 1e-7) of the
 // assembled residual over all dofs, relative Frobenius error below 1e-6
 // (rounding ~1e-9, as in the kernel checks); states must not change.
-#[test]
-fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
+fn cylinder_tangent_error(integration: Integration) -> f64 {
     let (master, mut x) = super::search::tests::cylinder(1.5, 3.0, 16, 4);
     let n_master = x.len();
     let (nt, nz, r) = (3, 3, 1.46);
@@ -273,14 +290,20 @@ fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
             faces.push([id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)]);
         }
     }
-    let pair = ContactPair::new(ContactSurface { faces }, master, 0.5, 1, 0);
+    let pair =
+        ContactPair::new(ContactSurface { faces }, master, 0.5, 1, 0).with_integration(integration);
     let prm = params(0.4);
     let mut states = pair.initial_states();
     let mut asm = ContactAssembly::default();
     evaluate(&pair, &x, &states, &prm, &mut asm);
     commit(&pair, &x, &mut states, &prm, &asm);
     x.iter_mut().skip(n_master).for_each(|p| p[2] += 0.05);
-    evaluate(&pair, &x, &states, &prm, &mut asm);
+    // As within a solver increment: facets and segment plan fixed.
+    let mut assignment = Vec::new();
+    assign(&pair, &x, &prm, &mut assignment);
+    let mut plan = Vec::new();
+    plan_segments(&pair, &x, &states, &assignment, &mut plan);
+    evaluate_assigned(&pair, &x, &states, &prm, &assignment, &plan, &mut asm);
     let st: Vec<ContactState> = asm.points.iter().map(|p| p.output.state).collect();
     let n_stick = st.iter().filter(|s| **s == ContactState::Stick).count();
     let n_slip = st.iter().filter(|s| **s == ContactState::Slip).count();
@@ -295,7 +318,7 @@ fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
         for (s, out) in [h, -h].into_iter().zip(rr.iter_mut()) {
             let mut xp = x.clone();
             xp[j / 3][j % 3] += s;
-            evaluate(&pair, &xp, &states, &prm, &mut tmp);
+            evaluate_assigned(&pair, &xp, &states, &prm, &assignment, &plan, &mut tmp);
             assert!(tmp
                 .points
                 .iter()
@@ -310,7 +333,29 @@ fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
         }
     }
     let e = (num / den).sqrt();
-    println!("cylinder: stick {n_stick} slip {n_slip}, assembled tangent error {e:.2e}");
+    let segs = asm
+        .contributions
+        .iter()
+        .filter(|c| c.point == usize::MAX)
+        .count();
+    println!(
+        "cylinder, {integration:?}: stick {n_stick} slip {n_slip}, {segs} segment points, \
+         assembled tangent error {e:.2e}"
+    );
+    e
+}
+
+#[test]
+fn assembled_tangent_matches_finite_differences_on_a_cylinder() {
+    let e = cylinder_tangent_error(Integration::GaussPoints);
+    assert!(e < 1e-6, "{e}");
+}
+
+// The same with segment integration: the cut is differentiated too (the
+// segment points move with the nodes), so the tangent is exact to rounding.
+#[test]
+fn segment_tangent_matches_finite_differences_on_a_cylinder() {
+    let e = cylinder_tangent_error(Integration::Segments);
     assert!(e < 1e-6, "{e}");
 }
 

@@ -6,9 +6,11 @@
 
 use crate::assembly::DofMap;
 use crate::contact::projection::FacetProjection;
+use crate::contact::segments::Candidate;
 use crate::contact::{
-    assign, commit, evaluate_assigned, reexpress_history, resultants, update_multipliers,
-    ContactAssembly, ContactPair, ContactParams, ContactResultants, PointState,
+    assign, commit, evaluate_assigned, plan_segments, reexpress_history, resultants,
+    update_multipliers, ContactAssembly, ContactPair, ContactParams, ContactResultants,
+    Integration, PointState,
 };
 use crate::linalg::{CscMatrix, CscPattern};
 use std::sync::Arc;
@@ -26,6 +28,9 @@ pub struct PairState {
     /// increment (see [`ContactSet::update_active_set`]).
     assignment: Assignment,
     committed_assignment: Assignment,
+    /// Segment plan derived from the assignment (empty for Gauss points).
+    plan: Vec<Vec<Candidate>>,
+    committed_plan: Vec<Vec<Candidate>>,
 }
 
 /// All contact pairs of a problem.
@@ -51,6 +56,8 @@ impl ContactSet {
                 assembly: ContactAssembly::default(),
                 assignment: Vec::new(),
                 committed_assignment: Vec::new(),
+                plan: Vec::new(),
+                committed_plan: Vec::new(),
             })
             .collect();
         ContactSet {
@@ -69,6 +76,7 @@ impl ContactSet {
             if ps.assignment.is_empty() {
                 assign(&ps.pair, x, &self.params, &mut ps.assignment);
                 reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
+                plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
             }
             evaluate_assigned(
                 &ps.pair,
@@ -76,6 +84,7 @@ impl ContactSet {
                 &ps.states,
                 &self.params,
                 &ps.assignment,
+                &ps.plan,
                 &mut ps.assembly,
             );
             for c in &ps.assembly.contributions {
@@ -209,6 +218,7 @@ impl ContactSet {
             }
             std::mem::swap(&mut ps.assignment, &mut fresh);
             reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
+            plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
         }
         changed
     }
@@ -220,6 +230,9 @@ impl ContactSet {
         for ps in &mut self.pairs {
             commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
             ps.committed_assignment.clone_from(&ps.assignment);
+            // The anchors moved: re-express them for the next increment.
+            plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
+            ps.committed_plan.clone_from(&ps.plan);
         }
     }
 
@@ -227,13 +240,17 @@ impl ContactSet {
     pub fn rollback(&mut self) {
         for ps in &mut self.pairs {
             ps.assignment.clone_from(&ps.committed_assignment);
+            ps.plan.clone_from(&ps.committed_plan);
         }
     }
 
-    /// Uzawa step on every pair; returns the largest multiplier change (MPa).
+    /// Uzawa step on every pair integrated by Gauss points (segment points
+    /// carry no multipliers: their normal law is pure penalty); returns the
+    /// largest multiplier change (MPa).
     pub fn augment(&mut self) -> f64 {
         self.pairs
             .iter_mut()
+            .filter(|ps| ps.pair.integration == Integration::GaussPoints)
             .map(|ps| update_multipliers(&mut ps.states, &ps.assembly))
             .fold(0.0, f64::max)
     }

@@ -142,9 +142,10 @@ pub fn newton() -> NewtonSettings {
     }
 }
 
-/// Contact statistics of the points with pressure: (area, largest radius
-/// from the z axis, fitted Hertz radius, peak pressure), all of the meshed
-/// part; `state` restricts to points in that state.
+/// Contact statistics of the force-carrying points (segment points, and
+/// Gauss points where the facets are not cut) with pressure: (area, largest
+/// radius from the z axis, fitted Hertz radius, peak pressure), all of the
+/// meshed part; `state` restricts to points in that state.
 pub fn patch(p: &Problem<NeoHooke>, state: Option<ContactState>) -> (f64, f64, f64, f64) {
     let c = p.contact.as_ref().unwrap();
     let (mut area, mut r_max, mut p_max) = (0.0, 0.0_f64, 0.0_f64);
@@ -153,7 +154,7 @@ pub fn patch(p: &Problem<NeoHooke>, state: Option<ContactState>) -> (f64, f64, f
     for o in c
         .pairs
         .iter()
-        .flat_map(|ps| ps.assembly.points.iter().map(|r| r.output))
+        .flat_map(|ps| ps.assembly.contributions.iter().map(|c| c.output))
     {
         if o.pressure <= 0.0 || state.is_some_and(|s| s != o.state) {
             continue;

@@ -16,6 +16,7 @@
 use std::time::Instant;
 
 use super::common::{accept_all, contact_newton, coulomb, solve_lu, two_blocks, two_half_passes};
+use spp_solver::contact::Integration;
 use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::nonlinear::IncrementSettings;
@@ -24,7 +25,7 @@ use spp_solver::problem::{prescribe, ContactSet, Prescribed, Problem};
 /// Max relative deviation of the pressure from its mean over the points in
 /// contact, for a bottom block of 4 x 4 facets and a top block of
 /// `top_facets`; `single_pass`: the top surface alone as slave.
-fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize) -> f64 {
+fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize, segments: bool) -> f64 {
     let t = Instant::now();
     let mesh = two_blocks(
         ([0.0, 0.0, -0.5], [1.0, 1.0, 0.5], [4, 4, 2]),
@@ -55,6 +56,15 @@ fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize) -> f64 {
         pairs[0].weight = 1.0;
     }
     pairs.iter_mut().for_each(|p| p.gauss_order = gauss_order);
+    let integration = if segments {
+        Integration::Segments
+    } else {
+        Integration::GaussPoints
+    };
+    pairs = pairs
+        .into_iter()
+        .map(|p| p.with_integration(integration))
+        .collect();
     let contact = ContactSet::new(coulomb(eps, eps, 0.4), pairs);
     let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
     let n = p.dofs().n_free();
@@ -78,7 +88,7 @@ fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize) -> f64 {
         .fold(0.0, f64::max)
         / mean;
     eprintln!(
-        "patch {top_facets:?} on [4, 4], single pass {single_pass}, Gauss {gauss_order}: {} of {total} points \
+        "patch {top_facets:?} on [4, 4], single pass {single_pass}, Gauss {gauss_order}, segments {segments}: {} of {total} points \
          in contact, mean pressure {mean:.6} MPa, max deviation {dev:.2e}, penetration {:.3e} mm, {:.2} s",
         pressures.len(),
         c.max_penetration(),
@@ -89,17 +99,32 @@ fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize) -> f64 {
 }
 
 #[test]
-#[ignore = "fails: Gauss-point-to-surface integration leaves 24% pressure deviation on general non-matching meshes (needs mortar integration)"]
 fn non_matching_blocks_pressed_together_transmit_a_uniform_pressure() {
-    let dev = patch([5, 3], false, 2);
+    let dev = patch([5, 3], false, 2, true);
     // Issue 3 acceptance: uniform within 2% (max deviation from the mean).
     assert!(dev < 0.02, "pressure deviation {dev}");
 }
 
 #[test]
 fn nested_meshes_with_the_finer_slave_transmit_a_uniform_pressure() {
-    let dev = patch([8, 8], true, 2);
+    let dev = patch([8, 8], true, 2, false);
     // Issue 3 acceptance: 2%. (Here 2 x 2 Gauss points integrate the master
     // shape functions exactly, so only Newton's 1e-9 is left.)
     assert!(dev < 0.02, "pressure deviation {dev}");
+}
+
+// Single pass with segments (either surface as slave) passes as well.
+#[test]
+fn non_matching_blocks_pass_with_a_single_segment_pass() {
+    let dev = patch([5, 3], true, 2, true);
+    assert!(dev < 0.02, "pressure deviation {dev}");
+}
+
+// The finding that motivates segments: Gauss points alone fail on the same
+// non-matching meshes (kept as a regression of the diagnosis: if this ever
+// passes, the Gauss-point treatment changed).
+#[test]
+fn gauss_points_alone_fail_the_non_matching_patch_test() {
+    let dev = patch([5, 3], false, 2, false);
+    assert!(dev > 0.1, "pressure deviation {dev}");
 }
