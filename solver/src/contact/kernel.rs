@@ -110,20 +110,26 @@ pub fn point_contribution(
     residual: &mut [f64; NDOF],
     tangent: &mut [f64; NDOF * NDOF],
 ) -> PointOutput {
-    let (xs, xm) = nodes_as_unknowns(input);
-    let sxi = input.slave_xi.map(D::cst);
-    let anchor = input.history.anchor.map(|a| a.map(D::cst));
-    contribution_at(
-        &xs,
-        &xm,
-        sxi,
-        D::cst(input.weight),
-        anchor,
-        input,
-        law,
-        residual,
-        tangent,
-    )
+    residual.fill(0.0);
+    tangent.fill(0.0);
+    let pt = traction_at(input, law);
+    if pt.output.state == ContactState::Open && pt.output.normal_traction == 0.0 {
+        return pt.output;
+    }
+    let ns = facet_shape(input.slave_xi[0], input.slave_xi[1]);
+    let nm = facet_shape(pt.master_xi[0], pt.master_xi[1]);
+    let wt = scale(pt.area * pt.fade, pt.traction);
+    for a in 0..4 {
+        let rs = scale(D::cst(-ns[a]), wt);
+        let rm = scale(nm[a], wt);
+        for i in 0..3 {
+            for (k, r) in [(3 * a + i, rs[i]), (12 + 3 * a + i, rm[i])] {
+                residual[k] = r.v;
+                tangent[k * NDOF..(k + 1) * NDOF].copy_from_slice(&r.d);
+            }
+        }
+    }
+    pt.output
 }
 
 /// The 8 facet nodes of `input` as dual numbers: the 24 unknowns q.
@@ -137,31 +143,28 @@ pub(crate) fn nodes_as_unknowns(input: &KernelInput) -> ([V3<D>; 4], [V3<D>; 4])
     (xs, xm)
 }
 
-/// [`point_contribution`] at a slave point whose natural coordinates `sxi`,
-/// rule weight `weight` and anchor coordinates `anchor` (on the master
-/// facet) may themselves depend on the unknowns (a segment point, whose
-/// position follows the cut between the facets and whose anchor is
-/// interpolated at that position); `input.slave_xi`, `input.weight` and
-/// `input.history.anchor` are not used.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn contribution_at(
-    xs: &[V3<D>; 4],
-    xm: &[V3<D>; 4],
-    sxi: [D; 2],
-    weight: D,
-    anchor: Option<[D; 2]>,
-    input: &KernelInput,
-    law: &InterfaceLaw,
-    residual: &mut [f64; NDOF],
-    tangent: &mut [f64; NDOF * NDOF],
-) -> PointOutput {
-    residual.fill(0.0);
-    tangent.fill(0.0);
-    let (xs, xm) = (*xs, *xm);
-    let [s0, s1] = sxi;
+/// The interface law at one slave point, in dual numbers over the 24
+/// unknowns q (see the module docs).
+pub(crate) struct PointTraction {
+    /// w_pair * w_gauss * |a_1 x a_2| (mm^2), without the edge fade.
+    pub area: D,
+    /// The edge fade of the point (1 on its facet).
+    pub fade: D,
+    /// Traction on the slave t = t_N n + t_T (MPa).
+    pub traction: V3<D>,
+    /// Natural coordinates of the contact point on the master facet.
+    pub master_xi: [D; 2],
+    /// The point's outputs (weight = area * fade).
+    pub output: PointOutput,
+}
+
+/// The traction of the slave point of `input` against its master facet.
+pub(crate) fn traction_at(input: &KernelInput, law: &InterfaceLaw) -> PointTraction {
+    let (xs, xm) = nodes_as_unknowns(input);
+    let [s0, s1] = input.slave_xi.map(D::cst);
     let x_s = facet_point(&xs, s0, s1);
     let (b1, b2) = facet_tangents(&xs, s0, s1);
-    let w = super::dual::norm(super::dual::cross(b1, b2)) * weight;
+    let area = super::dual::norm(super::dual::cross(b1, b2)) * input.weight;
 
     let proj = project_on_facet(&input.master_nodes, vals(x_s), Some(input.master_xi_guess));
     let xi = refine_dual(&xm, x_s, proj.xi);
@@ -171,7 +174,7 @@ pub(crate) fn contribution_at(
     // search's own tolerance) loses its weight smoothly instead of at once,
     // so contact released over a convex rim is continuous (the rim acts as
     // rounded over a quarter of a facet); see `edge_fade`.
-    let w = w * edge_fade(xi);
+    let fade = edge_fade(xi);
     let d = sub(x_s, x_m);
     let gap = dot(d, n);
 
@@ -189,43 +192,36 @@ pub(crate) fn contribution_at(
         normal_traction: t_n.v,
         normal: vals(n),
         slip_increment,
-        weight: w.v,
+        weight: (area * fade).v,
         slave_point: vals(x_s),
         master_xi: [xi[0].v, xi[1].v],
         ..PointOutput::default()
     };
-    if p.v <= 0.0 && t_n.v == 0.0 {
-        return out;
-    }
-
-    let (t_t, state) = match anchor {
+    let zero = [D::cst(0.0); 3];
+    let (t_t, state) = match h.anchor {
         Some(xa) if p.v > 0.0 => {
-            let x_a = facet_point(&xm, xa[0], xa[1]);
+            let x_a = facet_point(&xm, D::cst(xa[0]), D::cst(xa[1]));
             friction_return_map(tangential_part(n, sub(x_s, x_a)), p, law)
         }
         // No history: no tangential gap in this increment.
-        None if p.v > 0.0 => ([D::cst(0.0); 3], ContactState::Stick),
-        _ => ([D::cst(0.0); 3], ContactState::Open),
+        None if p.v > 0.0 => (zero, ContactState::Stick),
+        _ => (zero, ContactState::Open),
     };
-    let t = super::dual::add(scale(t_n, n), t_t);
+    let traction = if p.v <= 0.0 && t_n.v == 0.0 {
+        zero
+    } else {
+        super::dual::add(scale(t_n, n), t_t)
+    };
     out.state = state;
     out.tangential_traction = vals(t_t);
-    out.traction = vals(t);
-
-    let ns = facet_shape(s0, s1);
-    let nm = facet_shape(xi[0], xi[1]);
-    let wt = scale(w, t);
-    for a in 0..4 {
-        let rs = scale(-ns[a], wt);
-        let rm = scale(nm[a], wt);
-        for i in 0..3 {
-            for (k, r) in [(3 * a + i, rs[i]), (12 + 3 * a + i, rm[i])] {
-                residual[k] = r.v;
-                tangent[k * NDOF..(k + 1) * NDOF].copy_from_slice(&r.d);
-            }
-        }
+    out.traction = vals(traction);
+    PointTraction {
+        area,
+        fade,
+        traction,
+        master_xi: xi,
+        output: out,
     }
-    out
 }
 
 /// Fade-out band of the edge fade, in natural coordinates beyond [-1, 1].

@@ -35,7 +35,6 @@ use kernel::{point_contribution, KernelInput, PointHistory, PointOutput, NDOF};
 use law::{adhesive_range, ContactState, InterfaceLaw};
 use projection::{project_on_facet, FacetProjection};
 use search::{MasterGrid, SearchParams};
-use segments::Candidate;
 use surface::{facet_normal, facet_point, ContactSurface};
 
 pub use resultants::{resultants, ContactResultants};
@@ -82,17 +81,19 @@ pub struct ContactPair {
     pub master_body: u8,
 }
 
-/// Integration of the normal traction over the slave surface.
+/// How the tractions of the slave Gauss points are turned into nodal forces.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Integration {
-    /// The slave facet's Gauss points, each against its closest master
-    /// facet (fails the patch test on non-matching meshes).
+    /// At the point: w N_a(xi_s) t on the slave, w N_b(xi_m) t on the
+    /// master facet the point projects onto (fails the patch test on
+    /// non-matching meshes: 24% pressure deviation).
     #[default]
     GaussPoints,
-    /// Segment-to-segment where the facets face each other, Gauss points at
-    /// rims ([`segments`]); the friction history stays on the Gauss points.
-    /// Passes the patch test; with a stiff penalty its many points
-    /// over-constrain curved contact (see [`segments`]).
+    /// Each point's traction spread exactly over its cell, cut into
+    /// segments by the master facets it overlaps, where the facets face
+    /// each other; plain Gauss points at rims ([`segments`]). Passes the
+    /// patch test; its residual has kinks where master and slave edges are
+    /// parallel and coincident (see [`segments`] for what that costs).
     Segments,
 }
 
@@ -130,17 +131,27 @@ impl ContactPair {
     }
 }
 
-/// One active point's contribution, ready to be scattered.
+/// Most nodes of one contribution: a slave facet, the point's own master
+/// facet and the master facet of a segment of its cell ([`segments`]).
+pub const MAX_NODES: usize = 12;
+/// Unknowns of the largest contribution.
+pub const MAX_NDOF: usize = 3 * MAX_NODES;
+
+/// One active point's contribution (or, with segments, one segment of its
+/// cell), ready to be scattered.
 #[derive(Clone, Copy, Debug)]
 pub struct PointContribution {
-    /// Slave integration point index (`usize::MAX` for a segment point).
+    /// Slave integration point index.
     pub point: usize,
-    /// Global nodes: 4 slave-facet nodes, then 4 master-facet nodes.
-    pub nodes: [usize; 8],
+    /// Global nodes: 4 slave-facet nodes, 4 master-facet nodes, and for a
+    /// segment of another master facet than the point's own, its 4 nodes.
+    pub nodes: [usize; MAX_NODES],
+    /// Nodes used: 8 or 12.
+    pub n_nodes: usize,
     /// Residual (internal-force convention), 3 entries per node.
-    pub residual: [f64; NDOF],
-    /// Row-major tangent d residual_i / d u_j.
-    pub tangent: [f64; NDOF * NDOF],
+    pub residual: [f64; MAX_NDOF],
+    /// Row-major tangent d residual_i / d u_j with row length 3 n_nodes.
+    pub tangent: [f64; MAX_NDOF * MAX_NDOF],
     /// Outputs of the point (also copied to [`ContactAssembly::points`]).
     pub output: PointOutput,
 }
@@ -149,11 +160,44 @@ impl Default for PointContribution {
     fn default() -> Self {
         Self {
             point: 0,
-            nodes: [0; 8],
-            residual: [0.0; NDOF],
-            tangent: [0.0; NDOF * NDOF],
+            nodes: [0; MAX_NODES],
+            n_nodes: 8,
+            residual: [0.0; MAX_NDOF],
+            tangent: [0.0; MAX_NDOF * MAX_NDOF],
             output: PointOutput::default(),
         }
+    }
+}
+
+impl PointContribution {
+    /// The nodes used.
+    pub fn nodes(&self) -> &[usize] {
+        &self.nodes[..self.n_nodes]
+    }
+    /// The tangent entry d residual_i / d q_j (local indices).
+    pub fn tangent_entry(&self, i: usize, j: usize) -> f64 {
+        self.tangent[i * 3 * self.n_nodes + j]
+    }
+    /// A 12-node contribution whose third facet is its second (a segment of
+    /// the point's own master facet) becomes the 8-node one: rows and
+    /// columns of the repeated nodes are added.
+    pub fn fold_repeated_facet(&mut self) {
+        if self.n_nodes != 12 || self.nodes[8..12] != self.nodes[4..8] {
+            return;
+        }
+        let fold = |k: usize| if k >= 24 { k - 12 } else { k };
+        let mut r = [0.0; NDOF];
+        let mut t = [0.0; NDOF * NDOF];
+        for i in 0..MAX_NDOF {
+            r[fold(i)] += self.residual[i];
+            for j in 0..MAX_NDOF {
+                t[fold(i) * NDOF + fold(j)] += self.tangent[i * MAX_NDOF + j];
+            }
+        }
+        self.residual = [0.0; MAX_NDOF];
+        self.residual[..NDOF].copy_from_slice(&r);
+        self.tangent[..NDOF * NDOF].copy_from_slice(&t);
+        self.n_nodes = 8;
     }
 }
 
@@ -209,24 +253,23 @@ pub fn evaluate(
     let mut assignment = Vec::new();
     assign(pair, x, params, &mut assignment);
     let mut plan = Vec::new();
-    plan_segments(pair, x, states, &assignment, &mut plan);
+    plan_segments(pair, x, &assignment, &mut plan);
     evaluate_assigned(pair, x, states, params, &assignment, &plan, out);
 }
 
 /// The segment plan of a pair (see [`segments::plan`]): for each slave
-/// facet the master facets it is cut against, from the Gauss-point
-/// assignment and the committed anchors; empty for a pair integrated by
-/// Gauss points. Made again whenever the assignment or the anchors change.
+/// facet the master facets its cells are cut against, from the Gauss-point
+/// assignment; empty for a pair integrated by Gauss points. Made again
+/// whenever the assignment changes.
 pub fn plan_segments(
     pair: &ContactPair,
     x: &[[f64; 3]],
-    states: &[PointState],
     assignment: &[Option<(usize, FacetProjection)>],
-    out: &mut Vec<Vec<Candidate>>,
+    out: &mut Vec<Vec<u32>>,
 ) {
     match pair.integration {
         Integration::GaussPoints => out.clear(),
-        Integration::Segments => segments::plan(pair, x, states, assignment, out),
+        Integration::Segments => segments::plan(pair, x, assignment, out),
     }
 }
 
@@ -294,7 +337,7 @@ pub fn evaluate_assigned(
     states: &[PointState],
     params: &ContactParams,
     assignment: &[Option<(usize, FacetProjection)>],
-    plan: &[Vec<Candidate>],
+    plan: &[Vec<u32>],
     out: &mut ContactAssembly,
 ) {
     assert_eq!(states.len(), pair.n_points(), "one state per slave point");
@@ -333,40 +376,69 @@ pub fn evaluate_assigned(
             pr.gap * law.penalty_normal < states[p].lambda_n || pr.gap < adhesive_range(law)
         })
     }));
-    let ng = out.active.len();
-    out.contributions.resize(ng, PointContribution::default());
+    // Gauss points of facets left to Gauss points: one 8-node contribution
+    // each; of cut facets: one per segment of the point's cell.
+    let (plain, cells): (Vec<usize>, Vec<usize>) = out.active.iter().partition(|&&p| !cut(p / per));
+    out.contributions
+        .resize(plain.len(), PointContribution::default());
     let points = &out.points;
+    let input_of = |p: usize| {
+        let (sf, sxi, gw) = pair.slave.integration_point(p, order);
+        let (mf, pr) = points[p].master.expect("active points have a master");
+        let st = states[p];
+        let input = KernelInput {
+            slave_nodes: pair.slave.facet_coords(sf, x),
+            master_nodes: pair.master.facet_coords(mf, x),
+            slave_xi: sxi,
+            weight: pair.weight * gw,
+            master_xi_guess: pr.xi,
+            history: PointHistory {
+                anchor: on_facet(st.anchor, mf, &pair.master, x),
+                previous: on_facet(st.previous, mf, &pair.master, x),
+                lambda_n: st.lambda_n,
+            },
+        };
+        let (s, m) = (pair.slave.faces[sf], pair.master.faces[mf]);
+        (input, [s[0], s[1], s[2], s[3], m[0], m[1], m[2], m[3]], sf)
+    };
     out.contributions
         .par_iter_mut()
-        .zip(out.active.par_iter())
+        .zip(plain.par_iter())
         .for_each(|(c, &p)| {
-            let (sf, sxi, gw) = pair.slave.integration_point(p, order);
-            let (mf, pr) = points[p].master.expect("active points have a master");
-            let st = states[p];
-            let input = KernelInput {
-                slave_nodes: pair.slave.facet_coords(sf, x),
-                master_nodes: pair.master.facet_coords(mf, x),
-                slave_xi: sxi,
-                weight: pair.weight * gw,
-                master_xi_guess: pr.xi,
-                history: PointHistory {
-                    anchor: on_facet(st.anchor, mf, &pair.master, x),
-                    previous: on_facet(st.previous, mf, &pair.master, x),
-                    lambda_n: st.lambda_n,
-                },
-            };
+            let (input, nodes, _) = input_of(p);
             c.point = p;
-            let (s, m) = (pair.slave.faces[sf], pair.master.faces[mf]);
-            c.nodes = [s[0], s[1], s[2], s[3], m[0], m[1], m[2], m[3]];
-            c.output = point_contribution(&input, law, &mut c.residual, &mut c.tangent);
+            c.nodes[..8].copy_from_slice(&nodes);
+            c.n_nodes = 8;
+            let residual: &mut [f64; NDOF] = (&mut c.residual[..NDOF]).try_into().expect("24");
+            let tangent: &mut [f64; NDOF * NDOF] =
+                (&mut c.tangent[..NDOF * NDOF]).try_into().expect("576");
+            c.output = point_contribution(&input, law, residual, tangent);
         });
-    for c in &out.contributions[..ng] {
-        out.points[c.point].output = c.output;
+    let spread: Vec<(usize, PointOutput, Vec<PointContribution>)> = cells
+        .par_iter()
+        .map(|&p| {
+            let (input, nodes, sf) = input_of(p);
+            let mut v = Vec::new();
+            let output = segments::gauss_point_contributions(
+                pair,
+                x,
+                &input,
+                p % per,
+                nodes,
+                &plan[sf],
+                law,
+                &mut v,
+            );
+            v.iter_mut().for_each(|c| c.point = p);
+            (p, output, v)
+        })
+        .collect();
+    for (p, output, v) in spread {
+        out.points[p].output = output;
+        out.contributions.extend(v);
     }
-    if !plan.is_empty() {
-        // Gauss points of cut facets: history and outputs only.
-        out.contributions.retain(|c| !cut(c.point / per));
-        segments::contributions(pair, x, plan, law, &mut out.contributions);
+    for c in &out.contributions {
+        out.points[c.point].output = c.output;
     }
 }
 

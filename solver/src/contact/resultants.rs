@@ -7,13 +7,10 @@
 //!
 //!   CN-vector = sum (+/-) w t_N n_m,   CS-vector = sum (+/-) w t_T,
 //!
-//! CN = |CN-vector|, CS = |CS-vector|, summed over the points that carry the
-//! pair's forces (segment points and the Gauss points of facets left to Gauss
-//! points). The contact area is the sum of w over those points with
-//! compressive pressure p > 0. The point counts and the stick fraction are
-//! those of the Gauss points (fixed material points, all of them, also those
-//! of cut facets, which there carry the friction history and sample the same
-//! interface laws); because w includes the pair
+//! CN = |CN-vector|, CS = |CS-vector|. With segments, w is the covered part
+//! of the point's cell ([`super::segments`]), the area its force is spread
+//! over. The contact area is the sum of w over the points with compressive
+//! pressure p > 0; because w includes the pair
 //! weight, the two halves of a two-half-pass treatment add up (to the mean
 //! of the two surfaces' areas), like the forces. Resultants of several pairs
 //! add with `+`.
@@ -31,12 +28,11 @@ pub struct ContactResultants {
     pub normal_force: [f64; 3],
     /// Resultant tangential (friction) force on the body (N).
     pub tangential_force: [f64; 3],
-    /// Contact area, sum of weights of force-carrying points with p > 0
-    /// (mm^2).
+    /// Contact area, sum of weights of points with p > 0 (mm^2).
     pub area: f64,
-    /// Gauss points with p > 0.
+    /// Points with p > 0.
     pub active_points: usize,
-    /// Active Gauss points that stick.
+    /// Active points that stick.
     pub stick_points: usize,
 }
 
@@ -85,8 +81,8 @@ pub fn resultants(pair: &ContactPair, assembly: &ContactAssembly, body: u8) -> C
         0.0
     };
     let mut r = ContactResultants::default();
-    for c in &assembly.contributions {
-        let o = &c.output;
+    for res in &assembly.points {
+        let o = &res.output;
         let f_n = scale(sign * o.weight * o.normal_traction, o.normal);
         let f_t = scale(sign * o.weight, o.tangential_traction);
         for i in 0..3 {
@@ -95,11 +91,6 @@ pub fn resultants(pair: &ContactPair, assembly: &ContactAssembly, body: u8) -> C
         }
         if o.pressure > 0.0 {
             r.area += o.weight;
-        }
-    }
-    for res in &assembly.points {
-        let o = &res.output;
-        if o.pressure > 0.0 {
             r.active_points += 1;
             r.stick_points += usize::from(o.state == ContactState::Stick);
         }

@@ -113,7 +113,7 @@ fn uniform_penetration_patch(integration: Integration) {
     let (mut slave_f, mut master_f, mut moment) = ([0.0; 3], [0.0; 3], [0.0; 3]);
     let c = [0.95, 0.8, 0.0];
     for pc in &asm.contributions {
-        for a in 0..8 {
+        for a in 0..pc.n_nodes {
             let fa = [0, 1, 2].map(|i| -pc.residual[3 * a + i]);
             let sum = if a < 4 { &mut slave_f } else { &mut master_f };
             for i in 0..3 {
@@ -255,12 +255,13 @@ fn commit_moves_slipping_anchors_to_the_elastic_limit() {
 fn assemble(asm: &ContactAssembly, n_dofs: usize) -> (Vec<f64>, Vec<f64>) {
     let (mut r, mut k) = (vec![0.0; n_dofs], vec![0.0; n_dofs * n_dofs]);
     for c in &asm.contributions {
-        for a in 0..24 {
+        let nd = 3 * c.n_nodes;
+        for a in 0..nd {
             let ga = 3 * c.nodes[a / 3] + a % 3;
             r[ga] += c.residual[a];
-            for b in 0..24 {
+            for b in 0..nd {
                 let gb = 3 * c.nodes[b / 3] + b % 3;
-                k[ga * n_dofs + gb] += c.tangent[a * 24 + b];
+                k[ga * n_dofs + gb] += c.tangent_entry(a, b);
             }
         }
     }
@@ -278,7 +279,9 @@ fn cylinder_tangent_error(integration: Integration) -> f64 {
     let (nt, nz, r) = (3, 3, 1.46);
     for j in 0..=nz {
         for i in 0..=nt {
-            let t = -0.3 + 0.6 * i as f64 / nt as f64;
+            // Off the symmetric position: there master nodes map exactly
+            // onto cell boundaries, where the clip is not differentiable.
+            let t = -0.287 + 0.6 * i as f64 / nt as f64;
             x.push([r * t.cos(), r * t.sin(), 1.0 + j as f64 / nz as f64]);
         }
     }
@@ -302,7 +305,7 @@ fn cylinder_tangent_error(integration: Integration) -> f64 {
     let mut assignment = Vec::new();
     assign(&pair, &x, &prm, &mut assignment);
     let mut plan = Vec::new();
-    plan_segments(&pair, &x, &states, &assignment, &mut plan);
+    plan_segments(&pair, &x, &assignment, &mut plan);
     evaluate_assigned(&pair, &x, &states, &prm, &assignment, &plan, &mut asm);
     let st: Vec<ContactState> = asm.points.iter().map(|p| p.output.state).collect();
     let n_stick = st.iter().filter(|s| **s == ContactState::Stick).count();
@@ -333,13 +336,9 @@ fn cylinder_tangent_error(integration: Integration) -> f64 {
         }
     }
     let e = (num / den).sqrt();
-    let segs = asm
-        .contributions
-        .iter()
-        .filter(|c| c.point == usize::MAX)
-        .count();
+    let segs = asm.contributions.len();
     println!(
-        "cylinder, {integration:?}: stick {n_stick} slip {n_slip}, {segs} segment points, \
+        "cylinder, {integration:?}: stick {n_stick} slip {n_slip}, {segs} contributions, \
          assembled tangent error {e:.2e}"
     );
     e

@@ -6,17 +6,25 @@
 
 use crate::assembly::DofMap;
 use crate::contact::projection::FacetProjection;
-use crate::contact::segments::Candidate;
 use crate::contact::{
     assign, commit, evaluate_assigned, plan_segments, reexpress_history, resultants,
     update_multipliers, ContactAssembly, ContactPair, ContactParams, ContactResultants,
-    Integration, PointState,
+    Integration, PointContribution, PointState, MAX_NODES,
 };
 use crate::linalg::{CscMatrix, CscPattern};
 use std::sync::Arc;
 
 /// Master facet (and projection found by the search) of each slave point.
 type Assignment = Vec<Option<(usize, FacetProjection)>>;
+
+/// The nodes of a contribution, padded with `usize::MAX`.
+type Group = [usize; MAX_NODES];
+
+fn group(c: &PointContribution) -> Group {
+    let mut g = [usize::MAX; MAX_NODES];
+    g[..c.n_nodes].copy_from_slice(c.nodes());
+    g
+}
 
 /// One pair, its history, its master-facet assignment and its last
 /// evaluation.
@@ -29,8 +37,8 @@ pub struct PairState {
     assignment: Assignment,
     committed_assignment: Assignment,
     /// Segment plan derived from the assignment (empty for Gauss points).
-    plan: Vec<Vec<Candidate>>,
-    committed_plan: Vec<Vec<Candidate>>,
+    plan: Vec<Vec<u32>>,
+    committed_plan: Vec<Vec<u32>>,
 }
 
 /// All contact pairs of a problem.
@@ -40,7 +48,7 @@ pub struct ContactSet {
     /// Union pattern (solid + contact couplings) and the solid-to-union map.
     union: Option<(Arc<CscPattern>, Vec<usize>)>,
     /// Node groups coupled by the union pattern beyond the solid's.
-    groups: Vec<[usize; 8]>,
+    groups: Vec<Group>,
     /// How often the union pattern was rebuilt (each costs a new symbolic
     /// factorization).
     pub pattern_rebuilds: usize,
@@ -76,7 +84,7 @@ impl ContactSet {
             if ps.assignment.is_empty() {
                 assign(&ps.pair, x, &self.params, &mut ps.assignment);
                 reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
-                plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
+                plan_segments(&ps.pair, x, &ps.assignment, &mut ps.plan);
             }
             evaluate_assigned(
                 &ps.pair,
@@ -88,7 +96,7 @@ impl ContactSet {
                 &mut ps.assembly,
             );
             for c in &ps.assembly.contributions {
-                for (a, &n) in c.nodes.iter().enumerate() {
+                for (a, &n) in c.nodes().iter().enumerate() {
                     for i in 0..3 {
                         f_int[3 * n + i] += c.residual[3 * a + i];
                     }
@@ -98,9 +106,10 @@ impl ContactSet {
     }
 
     /// Whether every free-dof pair of the node group has an entry.
-    fn covered(pattern: &CscPattern, dofs: &DofMap, nodes: &[usize; 8]) -> bool {
-        nodes.iter().all(|&a| {
-            nodes.iter().all(|&b| {
+    fn covered(pattern: &CscPattern, dofs: &DofMap, nodes: &Group) -> bool {
+        let nodes = nodes.iter().filter(|&&a| a != usize::MAX);
+        nodes.clone().all(|&a| {
+            nodes.clone().all(|&b| {
                 (0..3).all(|i| {
                     (0..3).all(
                         |k| match (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
@@ -118,10 +127,10 @@ impl ContactSet {
     /// [`add_forces`](Self::add_forces). Gives `tangent` a new pattern when
     /// a contact coupling is not yet covered.
     pub fn assemble_tangent(&mut self, dofs: &DofMap, solid: &CscMatrix, tangent: &mut CscMatrix) {
-        let current: Vec<[usize; 8]> = self
+        let current: Vec<Group> = self
             .pairs
             .iter()
-            .flat_map(|ps| ps.assembly.contributions.iter().map(|c| c.nodes))
+            .flat_map(|ps| ps.assembly.contributions.iter().map(group))
             .collect();
         let need_rebuild = match &self.union {
             None => !current.is_empty(),
@@ -135,6 +144,7 @@ impl ContactSet {
             self.groups.dedup();
             let mut extra = Vec::with_capacity(self.groups.len() * 576);
             for g in &self.groups {
+                let g = &g[..g.iter().position(|&a| a == usize::MAX).unwrap_or(MAX_NODES)];
                 for &a in g {
                     for &b in g {
                         for i in 0..3 {
@@ -170,19 +180,19 @@ impl ContactSet {
                 }
                 for ps in &self.pairs {
                     for c in &ps.assembly.contributions {
-                        for (a, &na) in c.nodes.iter().enumerate() {
+                        for (a, &na) in c.nodes().iter().enumerate() {
                             for i in 0..3 {
                                 let Some(r) = dofs.equation(3 * na + i) else {
                                     continue;
                                 };
-                                for (b, &nb) in c.nodes.iter().enumerate() {
+                                for (b, &nb) in c.nodes().iter().enumerate() {
                                     for k in 0..3 {
                                         let Some(col) = dofs.equation(3 * nb + k) else {
                                             continue;
                                         };
                                         let pos = p.position(r, col).expect("union covers contact");
                                         tangent.values[pos] +=
-                                            c.tangent[(3 * a + i) * 24 + 3 * b + k];
+                                            c.tangent_entry(3 * a + i, 3 * b + k);
                                     }
                                 }
                             }
@@ -218,7 +228,7 @@ impl ContactSet {
             }
             std::mem::swap(&mut ps.assignment, &mut fresh);
             reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
-            plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
+            plan_segments(&ps.pair, x, &ps.assignment, &mut ps.plan);
         }
         changed
     }
@@ -230,8 +240,6 @@ impl ContactSet {
         for ps in &mut self.pairs {
             commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
             ps.committed_assignment.clone_from(&ps.assignment);
-            // The anchors moved: re-express them for the next increment.
-            plan_segments(&ps.pair, x, &ps.states, &ps.assignment, &mut ps.plan);
             ps.committed_plan.clone_from(&ps.plan);
         }
     }

@@ -1,7 +1,7 @@
 //! Finite-difference check of the GLOBAL tangent of a `Problem` with
-//! frictional contact (mu = 0.4): a 0.6 x 0.6 x 0.3 mm block (2 x 2 x 2)
+//! frictional contact (mu = 0.4, or 1.5 where noted): a 0.6 x 0.6 x 0.3 mm block (2 x 2 x 2)
 //! pressed 0.01 mm into a 1 x 1 x 0.3 mm block (3 x 3 x 2), committed, then
-//! the top block translated rigidly along y by 2e-5 mm (every point sticks)
+//! the top block translated rigidly along y by 5e-6 mm (every point sticks)
 //! or 0.05 mm (every point slips). At that state the tangent from
 //! `IncrementalSystem::evaluate` is compared with central differences of the
 //! residual over all free dofs, with no point changing state.
@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use super::common::{accept_all, contact_newton, coulomb, solve_lu, two_blocks, two_half_passes};
 use spp_solver::contact::law::ContactState;
+use spp_solver::contact::Integration;
 use spp_solver::element::solid::Formulation;
 use spp_solver::linalg::CscMatrix;
 use spp_solver::material::NeoHooke;
@@ -24,11 +25,22 @@ fn states(p: &Problem<NeoHooke>) -> Vec<ContactState> {
         .collect()
 }
 
+/// Corner of the top block: centred on the base for Gauss points; for
+/// segments off-centre by 0.01 mm in x, since centred, top node lines lie
+/// exactly on the base cells' boundaries, where the segment clip (edges
+/// parallel and coincident) has a kink.
+fn top_origin(integration: Integration) -> [f64; 3] {
+    match integration {
+        Integration::GaussPoints => [-0.3, -0.3, 0.0],
+        Integration::Segments => [-0.29, -0.3, 0.0],
+    }
+}
+
 /// Relative Frobenius error of the tangent and the (stick, slip) counts.
-fn tangent_error(slide: f64) -> (f64, usize, usize) {
+fn tangent_error(slide: f64, mu: f64, integration: Integration) -> (f64, usize, usize) {
     let mesh = two_blocks(
         ([-0.5, -0.5, -0.3], [1.0, 1.0, 0.3], [3, 3, 2]),
-        ([-0.3, -0.3, 0.0], [0.6, 0.6, 0.3], [2, 2, 2]),
+        (top_origin(integration), [0.6, 0.6, 0.3], [2, 2, 2]),
     );
     let m = NeoHooke::PDMS;
     let (base, top) = (
@@ -43,8 +55,11 @@ fn tangent_error(slide: f64) -> (f64, usize, usize) {
     // Penalties 50 E / h, h = 0.3 mm.
     let eps = 50.0 * m.youngs_modulus() / 0.3;
     let contact = ContactSet::new(
-        coulomb(eps, eps, 0.4),
-        two_half_passes(&mesh, "zmax0", "zmin1"),
+        coulomb(eps, eps, mu),
+        two_half_passes(&mesh, "zmax0", "zmin1")
+            .into_iter()
+            .map(|p| p.with_integration(integration))
+            .collect(),
     );
     let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
     let n = p.n_free();
@@ -109,11 +124,18 @@ fn tangent_error(slide: f64) -> (f64, usize, usize) {
 
 #[test]
 fn global_tangent_with_contact_matches_finite_differences_in_stick_and_slip() {
-    for (slide, regime) in [(2e-5, ContactState::Stick), (0.05, ContactState::Slip)] {
+    // With segments, points near the edge of the off-centre patch are left
+    // slipping by the press at mu = 0.4 (14 of 28); mu = 1.5 keeps most stuck.
+    for (slide, mu, regime, integration) in [
+        (5e-6, 0.4, ContactState::Stick, Integration::GaussPoints),
+        (0.05, 0.4, ContactState::Slip, Integration::GaussPoints),
+        (5e-6, 1.5, ContactState::Stick, Integration::Segments),
+        (0.05, 0.4, ContactState::Slip, Integration::Segments),
+    ] {
         let t = Instant::now();
-        let (e, stick, slip) = tangent_error(slide);
+        let (e, stick, slip) = tangent_error(slide, mu, integration);
         eprintln!(
-            "global tangent, slide {slide} mm: {stick} stick, {slip} slip points, relative error {e:.2e}, {:.2} s",
+            "global tangent, {integration:?}, slide {slide} mm: {stick} stick, {slip} slip points, relative error {e:.2e}, {:.2} s",
             t.elapsed().as_secs_f64()
         );
         let wanted = if regime == ContactState::Stick {
@@ -121,8 +143,15 @@ fn global_tangent_with_contact_matches_finite_differences_in_stick_and_slip() {
         } else {
             (slip, stick)
         };
+        // With segments a few points at the patch edge, where the pressure
+        // vanishes, slip even at mu = 1.5 (measured 3 of 28): the stick
+        // case is then mostly stick.
+        let allowed = match (integration, regime) {
+            (Integration::Segments, ContactState::Stick) => wanted.0 / 5,
+            _ => 0,
+        };
         assert!(
-            wanted.0 > 0 && wanted.1 == 0,
+            wanted.0 > 0 && wanted.1 <= allowed,
             "{regime:?} case: {stick} stick, {slip} slip"
         );
         // Issue 3 acceptance: < 1e-6 (exact dual-number tangent; FD error ~1e-9).

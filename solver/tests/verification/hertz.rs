@@ -53,6 +53,7 @@ use super::common::{
     accept_all, contact_newton, coulomb, nodes_on_plane, solve_lu, two_half_passes,
 };
 use spp_solver::contact::law::ContactState;
+use spp_solver::contact::Integration;
 use spp_solver::element::solid::Formulation;
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::{crossed_cylinders, CylinderSegment, Symmetry};
@@ -83,6 +84,11 @@ pub struct Pressed {
 /// y = 0 for a quarter model. Contact: one pass, body 1 slave, one point
 /// per facet (see the module docs).
 pub fn press(seg: &CylinderSegment, mu: f64, press: f64) -> Pressed {
+    press_with(seg, mu, press, Integration::GaussPoints)
+}
+
+/// [`press`] with the given traction integration.
+pub fn press_with(seg: &CylinderSegment, mu: f64, press: f64, integration: Integration) -> Pressed {
     let symmetry = seg.symmetry;
     let mesh = crossed_cylinders(RADIUS, 0.0, seg);
     let m = NeoHooke::PDMS;
@@ -107,6 +113,7 @@ pub fn press(seg: &CylinderSegment, mu: f64, press: f64) -> Pressed {
     pairs.remove(0);
     pairs[0].weight = 1.0;
     pairs[0].gauss_order = 1;
+    pairs[0].integration = integration;
     let contact = ContactSet::new(coulomb(eps, eps, mu), pairs);
     let mut p = Problem::new(mesh, m, Formulation::MeanDilatation, bc, &[]).with_contact(contact);
     let n_free = p.dofs().n_free();
@@ -142,10 +149,9 @@ pub fn newton() -> NewtonSettings {
     }
 }
 
-/// Contact statistics of the force-carrying points (segment points, and
-/// Gauss points where the facets are not cut) with pressure: (area, largest
-/// radius from the z axis, fitted Hertz radius, peak pressure), all of the
-/// meshed part; `state` restricts to points in that state.
+/// Contact statistics of the points with pressure: (area, largest radius
+/// from the z axis, fitted Hertz radius, peak pressure), all of the meshed
+/// part; `state` restricts to points in that state.
 pub fn patch(p: &Problem<NeoHooke>, state: Option<ContactState>) -> (f64, f64, f64, f64) {
     let c = p.contact.as_ref().unwrap();
     let (mut area, mut r_max, mut p_max) = (0.0, 0.0_f64, 0.0_f64);
@@ -154,7 +160,7 @@ pub fn patch(p: &Problem<NeoHooke>, state: Option<ContactState>) -> (f64, f64, f
     for o in c
         .pairs
         .iter()
-        .flat_map(|ps| ps.assembly.contributions.iter().map(|c| c.output))
+        .flat_map(|ps| ps.assembly.points.iter().map(|r| r.output))
     {
         if o.pressure <= 0.0 || state.is_some_and(|s| s != o.state) {
             continue;
@@ -185,6 +191,17 @@ pub fn hertz_radius(n: f64) -> f64 {
 
 #[test]
 fn crossed_cylinders_match_hertz_contact_radius_and_approach() {
+    hertz(Integration::GaussPoints);
+}
+
+// The same with segment integration (segments module): measured a -3.2%,
+// approach +7.6%, peak pressure 0.1586 against Hertz's 0.1564 MPa.
+#[test]
+fn crossed_cylinders_with_segments_match_hertz_contact_radius_and_approach() {
+    hertz(Integration::Segments);
+}
+
+fn hertz(integration: Integration) {
     let t = Instant::now();
     // 1.5 mm deep (5 a), 1.25 mm to either side in both directions, grading
     // 1.3 from about 0.039 (axial) x 0.046 (around) x 0.047 mm (depth).
@@ -199,7 +216,7 @@ fn crossed_cylinders_match_hertz_contact_radius_and_approach() {
         symmetry: Symmetry::Quarter,
     };
     let press_depth = 0.05;
-    let pr = press(&seg, 0.0, press_depth);
+    let pr = press_with(&seg, 0.0, press_depth, integration);
     let p = &pr.problem;
     let m = NeoHooke::PDMS;
     let (e, nu) = (m.youngs_modulus(), m.poisson_ratio());
@@ -215,7 +232,7 @@ fn crossed_cylinders_match_hertz_contact_radius_and_approach() {
     let approach_hertz = a_hertz * a_hertz / RADIUS;
     let p0 = 3.0 * n / (2.0 * PI * a_hertz * a_hertz);
     eprintln!(
-        "hertz: N = {n:.5} N (contact CN {cn:.5} N), {} points pressed in the quarter, \
+        "hertz, {integration:?}: N = {n:.5} N (contact CN {cn:.5} N), {} points pressed in the quarter, \
          penetration {penetration:.2e} mm ({:.2}% of the approach)",
         patch_points(p),
         100.0 * penetration / approach
