@@ -48,7 +48,10 @@
 //! The SPP coarse run gives B = 0.6019 N at u = 6.65 mm (Gauss points
 //! 0.6021 N), 141 increments, about the same time.
 //!
-//! Its limit, and why it is not the default: the overlap area of a cell
+//! Used by the SPP run for the pillar-against-pillar pairs (B 0.6019 N
+//! against 0.6021 N with Gauss points; solver/tests/spp unchanged otherwise);
+//! not the default of [`super::ContactPair`], and not used for the
+//! tip-substrate pairs, because of its limit: the overlap area of a cell
 //! and a master facet is not differentiable where their edges are parallel
 //! and coincide (matched node lines), so the residual has kinks there.
 //! Where those are everywhere at the solution itself, as for the pillar

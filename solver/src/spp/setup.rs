@@ -1,14 +1,15 @@
 //! From [`SppParams`] to a [`Problem`]: the two-body mesh, the material, the
 //! boundary conditions of SPEC 1 (bottom face fixed; top face driven in y
 //! with u_x = u_z = 0) and the contact pairs of SPEC 3 (the two pillars'
-//! lateral and tip surfaces against each other, two half passes; optionally
-//! each tip against the opposite substrate).
+//! lateral and tip surfaces against each other, two half passes with
+//! segment integration; optionally each tip against the opposite substrate,
+//! with Gauss points).
 
 use super::params::SppParams;
 use crate::contact::law::InterfaceLaw;
 use crate::contact::search::SearchParams;
 use crate::contact::surface::ContactSurface;
-use crate::contact::{ContactPair, ContactParams};
+use crate::contact::{ContactPair, ContactParams, Integration};
 use crate::element::solid::Formulation;
 use crate::material::NeoHooke;
 use crate::mesh::{spp_mesh, Face, Mesh, MeshError};
@@ -47,9 +48,14 @@ pub fn spp_problem(params: &SppParams) -> Result<Problem<NeoHooke>, MeshError> {
 
     let pillar0 = ContactSurface::from_faces(&faces(&mesh, &["pillar0_lateral", "pillar0_tip"]));
     let pillar1 = ContactSurface::from_faces(&faces(&mesh, &["pillar1_lateral", "pillar1_tip"]));
+    // Pillar against pillar: segment integration (passes the patch test).
+    // The tip-substrate pairs keep Gauss points: at l_z = 1 the tips rest on
+    // nodally matched substrate faces from the start, where the segment
+    // clip's kinks stall Newton (contact::segments).
     let mut pairs = vec![
-        ContactPair::new(pillar0.clone(), pillar1.clone(), 0.5, 0, 1),
-        ContactPair::new(pillar1, pillar0, 0.5, 1, 0),
+        ContactPair::new(pillar0.clone(), pillar1.clone(), 0.5, 0, 1)
+            .with_integration(Integration::Segments),
+        ContactPair::new(pillar1, pillar0, 0.5, 1, 0).with_integration(Integration::Segments),
     ];
     if params.tip_contact {
         let tip0 = ContactSurface::from_faces(&faces(&mesh, &["pillar0_tip"]));
