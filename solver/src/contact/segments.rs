@@ -457,7 +457,9 @@ mod fd_tests {
     use crate::contact::law::InterfaceLaw;
 
     // One Gauss point's cell spread over two master facets (flat, tilted
-    // slave): the 12-node contribution against central differences.
+    // slave): the 12-node contribution against central differences (h =
+    // 1e-7, rounding ~1e-9 relative; a missing term would be O(1e-2)),
+    // measured 4e-10.
     #[test]
     fn cell_contribution_matches_finite_differences() {
         // Master: two facets side by side at z = 0 (nodes 0..6), outward +z.
@@ -560,14 +562,10 @@ mod fd_tests {
             let rm = dense(&eval(&xp)).0;
             for i in 0..n {
                 let fd = (rp[i] - rm[i]) / (2.0 * h);
-                if (fd - k[i * n + j]).abs() > 1e-4 {
-                    eprintln!("row {i} col {j}: fd {fd:.5e} k {:.5e}", k[i * n + j]);
-                }
                 num += (fd - k[i * n + j]).powi(2);
                 den += k[i * n + j].powi(2);
             }
         }
-        x.clear();
         let e = (num / den).sqrt();
         eprintln!("cell contribution: tangent error {e:.2e}");
         assert!(e < 1e-6, "{e}");
