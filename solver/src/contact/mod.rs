@@ -433,12 +433,12 @@ pub fn evaluate_assigned(
             (p, output, v)
         })
         .collect();
+    for c in &out.contributions {
+        out.points[c.point].output = c.output;
+    }
     for (p, output, v) in spread {
         out.points[p].output = output;
         out.contributions.extend(v);
-    }
-    for c in &out.contributions {
-        out.points[c.point].output = c.output;
     }
 }
 
