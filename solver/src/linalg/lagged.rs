@@ -9,10 +9,17 @@
 //! a small unsymmetric part.
 //!
 //! Policy: `factorize` records the matrix; it refactors when there is no
-//! factorization for the pattern yet or the previous solve needed more than
-//! `refactor_above` GMRES iterations. `solve_in_place` runs GMRES to
-//! `tolerance`; if it fails within `max_iterations` it refactors with the
-//! current matrix and solves again.
+//! factorization yet or the previous solve needed more than `refactor_above`
+//! GMRES iterations. `solve_in_place` runs GMRES to `tolerance`; if it fails
+//! within `max_iterations` it refactors with the current matrix and solves
+//! again.
+//!
+//! A new sparsity pattern (contact coupling new nodes) does not by itself
+//! force a factorization: the stored factors act on vectors of the same
+//! dofs and stay a preconditioner of the new matrix, which differs from the
+//! factored one only by the couplings that came or went. Such a stale
+//! preconditioner gets `2 refactor_above` GMRES iterations before the solver
+//! gives up on it and factors the current matrix.
 
 use super::gmres::gmres;
 use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
@@ -61,6 +68,8 @@ pub struct LaggedKrylov<F> {
     /// patterns), to form (K + K^T)/2.
     transpose: Option<(Arc<CscPattern>, Vec<usize>)>,
     factored_pattern: Option<Arc<CscPattern>>,
+    /// The stored factors are of a matrix with another pattern.
+    stale_pattern: bool,
     refactor: bool,
     /// Tolerance asked for by the caller (None: `settings.tolerance`).
     requested: Option<f64>,
@@ -75,6 +84,7 @@ impl<F: LinearSolver> LaggedKrylov<F> {
             matrix: None,
             transpose: None,
             factored_pattern: None,
+            stale_pattern: false,
             refactor: true,
             requested: None,
         }
@@ -115,6 +125,7 @@ impl<F: LinearSolver> LaggedKrylov<F> {
         }
         self.stats.factorizations += 1;
         self.factored_pattern = Some(m.pattern.clone());
+        self.stale_pattern = false;
         self.refactor = false;
         Ok(())
     }
@@ -136,12 +147,17 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
             }
             _ => self.matrix = Some(matrix.clone()),
         }
-        let same_pattern = self
+        let same_dofs = self
             .factored_pattern
             .as_ref()
-            .is_some_and(|p| Arc::ptr_eq(p, &matrix.pattern));
-        if self.refactor || !same_pattern {
+            .is_some_and(|p| p.n == matrix.pattern.n);
+        if self.refactor || !same_dofs {
             self.factor_now()?;
+        } else {
+            self.stale_pattern = !self
+                .factored_pattern
+                .as_ref()
+                .is_some_and(|p| Arc::ptr_eq(p, &matrix.pattern));
         }
         Ok(())
     }
@@ -159,11 +175,16 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
             let inner = &mut self.inner;
             let mut failed = None;
             let s = self.settings;
+            let max_iterations = if self.stale_pattern {
+                s.max_iterations.min(2 * s.refactor_above)
+            } else {
+                s.max_iterations
+            };
             let outcome = gmres(
                 &b,
                 rhs,
                 s.restart,
-                s.max_iterations,
+                max_iterations,
                 tolerance,
                 |x, y| m.mul_vec(x, y),
                 |z| {

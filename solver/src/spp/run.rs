@@ -186,7 +186,7 @@ fn run_in_pool(
             * params.geometry.radius
             * params.geometry.radius,
         linear_tolerance: 1e-4,
-        stagnation_iterations: 8,
+        stagnation_iterations: 5,
         ..NewtonSettings::default()
     };
     let increments = IncrementSettings {
