@@ -139,6 +139,8 @@ pub fn hex8_internal_force<M: Hyperelastic>(
         v_cur += w * j;
         if let Some(k) = tangent.as_deref_mut() {
             // C_b[(i,J)][k] = sum_L A[(i,J),(k,L)] h_b,L ; K_ab[i][k] += w sum_J h_a,J C_b[(i,J)][k]
+            // The element tangent is symmetric (a potential's Hessian): only
+            // the blocks a <= b are accumulated, `mirror_blocks` fills the rest.
             for b in 0..8 {
                 let mut cb = [[0.0; 3]; 9];
                 for (r, row) in cb.iter_mut().enumerate() {
@@ -146,7 +148,7 @@ pub fn hex8_internal_force<M: Hyperelastic>(
                         *v = (0..3).map(|l| a_iso[(r, ij(kk, l))] * h[b][l]).sum();
                     }
                 }
-                for a in 0..8 {
+                for a in 0..=b {
                     for i in 0..3 {
                         for kk in 0..3 {
                             let s: f64 = (0..3).map(|jj| h[a][jj] * cb[ij(i, jj)][kk]).sum();
@@ -179,13 +181,16 @@ pub fn hex8_internal_force<M: Hyperelastic>(
                 add_scaled_into(&mut d, geo.weights[q] * js[q], &gs[q]);
             }
             add_scaled(residual, p, &d);
-            if let Some(k) = tangent {
+            if let Some(k) = tangent.as_deref_mut() {
                 add_dyad(k, dp / v_ref, &d);
                 for q in 0..8 {
                     add_pressure_stiffness(k, p * geo.weights[q] * js[q], &gs[q]);
                 }
             }
         }
+    }
+    if let Some(k) = tangent {
+        mirror_blocks(k);
     }
     Ok(energy)
 }
@@ -239,12 +244,12 @@ fn add_scaled_into(acc: &mut [[f64; 3]; 8], s: f64, v: &[[f64; 3]; 8]) {
     }
 }
 
-/// K[ai][bk] += s v_a,i v_b,k
+/// K[ai][bk] += s v_a,i v_b,k (blocks a <= b)
 fn add_dyad(k: &mut [f64; 576], s: f64, v: &[[f64; 3]; 8]) {
     for a in 0..8 {
         for i in 0..3 {
             let sv = s * v[a][i];
-            for b in 0..8 {
+            for b in a..8 {
                 for kk in 0..3 {
                     k[(3 * a + i) * 24 + 3 * b + kk] += sv * v[b][kk];
                 }
@@ -253,14 +258,29 @@ fn add_dyad(k: &mut [f64; 576], s: f64, v: &[[f64; 3]; 8]) {
     }
 }
 
-/// K[ai][bk] += s (g_a,i g_b,k - g_a,k g_b,i): the second derivative of J.
+/// K[ai][bk] += s (g_a,i g_b,k - g_a,k g_b,i): the second derivative of J
+/// (blocks a <= b).
 fn add_pressure_stiffness(k: &mut [f64; 576], s: f64, g: &[[f64; 3]; 8]) {
     for a in 0..8 {
         for i in 0..3 {
-            for b in 0..8 {
+            for b in a..8 {
                 for kk in 0..3 {
                     k[(3 * a + i) * 24 + 3 * b + kk] +=
                         s * (g[a][i] * g[b][kk] - g[a][kk] * g[b][i]);
+                }
+            }
+        }
+    }
+}
+
+/// Fills the blocks a > b of a symmetric element tangent from a < b:
+/// K[bk][ai] = K[ai][bk].
+fn mirror_blocks(k: &mut [f64; 576]) {
+    for a in 0..8 {
+        for b in 0..a {
+            for i in 0..3 {
+                for kk in 0..3 {
+                    k[(3 * a + i) * 24 + 3 * b + kk] = k[(3 * b + kk) * 24 + 3 * a + i];
                 }
             }
         }

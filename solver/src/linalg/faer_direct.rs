@@ -257,10 +257,13 @@ impl LinearSolver for SparseLu {
         }
         let lu =
             faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
+        // One right-hand side: the supernodal triangular solves run slower
+        // on two threads than on one (measured, BENCHMARKS.md), so they stay
+        // sequential; the factorization uses `threads`.
         lu.solve_in_place_with_conj(
             Conj::No,
             rhs_mat(rhs),
-            par(self.threads),
+            Par::Seq,
             MemStack::new(&mut self.scratch),
         );
         Ok(())

@@ -126,9 +126,14 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             // A predictor that led Newton far (many iterations) before it
             // failed was not the problem: the step is too long.
             let early = o.iterations <= settings.retry_below_iterations;
+            let t = &o.timings;
             failures.push(format!(
-                "lambda {target:.9}: {}",
-                o.failure.as_deref().unwrap_or("no convergence")
+                "lambda {target:.9}: {} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
+                o.failure.as_deref().unwrap_or("no convergence"),
+                o.iterations,
+                t.assembly.as_secs_f64(),
+                t.factorization.as_secs_f64(),
+                t.solve.as_secs_f64(),
             ));
             last_failure = o.failure.unwrap_or_default();
             if !early {

@@ -3,7 +3,9 @@
 //!
 //! Converged when `||r|| <= force_tolerance * force_scale + absolute_force_tolerance`
 //! and `|du . r| <= energy_tolerance * |du_0 . r_0|` (the energy test is
-//! waived once ||r|| is below 1e-3 of the force bound).
+//! waived once ||r|| is below `energy_waiver` times the force bound: the
+//! energy test is relative to the first iteration, so for small increments
+//! it asks for far less than the force bound alone).
 //! The force bound never falls below the system's round-off estimate, so a
 //! tolerance tighter than the arithmetic allows cannot stall the solve; with
 //! a residual that holds the force test but no longer falls (stagnation, or
@@ -23,6 +25,8 @@ pub struct NewtonSettings {
     pub absolute_force_tolerance: f64,
     /// Relative tolerance of |du . r| against the first iteration's.
     pub energy_tolerance: f64,
+    /// The energy test is waived once ||r|| <= energy_waiver * force bound.
+    pub energy_waiver: f64,
     /// Backtracking steps of the line search (0 = full Newton steps).
     pub line_search_steps: usize,
     /// Give up when ||r|| grows beyond this factor of the first residual.
@@ -42,6 +46,7 @@ impl Default for NewtonSettings {
             force_tolerance: 1e-8,
             absolute_force_tolerance: 1e-12,
             energy_tolerance: 1e-16,
+            energy_waiver: 1e-3,
             line_search_steps: 4,
             divergence_factor: 1e8,
             linear_tolerance: 1e-6,
@@ -107,7 +112,7 @@ pub fn newton_solve<S: IncrementalSystem + ?Sized>(
             _ => false,
         };
         if r_norm <= force_bound
-            && (energy_ok || r_norm <= 1e-3 * force_bound || out.iterations == 0)
+            && (energy_ok || r_norm <= settings.energy_waiver * force_bound || out.iterations == 0)
         {
             out.converged = true;
             return out;

@@ -178,6 +178,9 @@ fn run_in_pool(
     let newton = NewtonSettings {
         force_tolerance: 1e-7,
         energy_tolerance: 1e-14,
+        // A tenth of the force bound: 1e-8 N against forces of 0.1-1 N; the
+        // softest mode (pillar bending, ~0.2 N/mm) then moves by < 1e-7 mm.
+        energy_waiver: 0.1,
         max_iterations: 16,
         // Forces are of order G R^2; once the pillars have parted the
         // reactions vanish and a relative test alone would chase round-off.
