@@ -23,6 +23,10 @@ pub struct IncrementSettings {
     /// Retry an increment from the previous state (instead of the secant
     /// predictor) only when Newton failed within this many iterations.
     pub retry_below_iterations: usize,
+    /// When the re-solve after an active-set change fails, keep the state
+    /// that converged before the change (the change waits for the next
+    /// increment) instead of cutting the step back.
+    pub keep_state_on_failed_pass: bool,
 }
 
 impl Default for IncrementSettings {
@@ -37,6 +41,7 @@ impl Default for IncrementSettings {
             max_increments: 100_000,
             active_set_passes: 5,
             retry_below_iterations: usize::MAX,
+            keep_state_on_failed_pass: false,
         }
     }
 }
@@ -70,6 +75,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     let mut reports = Vec::new();
     let mut total = Timings::default();
     let mut trial = vec![0.0; n];
+    let mut converged = vec![0.0; n];
     let mut cutbacks = 0;
     let mut failures = Vec::new();
     while lambda < 1.0 {
@@ -109,8 +115,27 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     break;
                 }
                 passes += 1;
+                converged.copy_from_slice(&trial);
                 let again = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
                 total += again.timings;
+                if !again.converged && settings.keep_state_on_failed_pass {
+                    system.revert_active_set();
+                    trial.copy_from_slice(&converged);
+                    // The last evaluation must be the kept state's: commit
+                    // and the observer read it.
+                    let mut r = vec![0.0; n];
+                    let t = std::time::Instant::now();
+                    if system.evaluate(target, &trial, &mut r, None).is_ok() {
+                        total.assembly += t.elapsed();
+                        o.iterations += again.iterations;
+                        o.timings += again.timings;
+                        failures.push(format!(
+                            "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
+                            again.failure.as_deref().unwrap_or("no convergence")
+                        ));
+                        break;
+                    }
+                }
                 o.converged = again.converged;
                 o.failure = again.failure;
                 o.iterations += again.iterations;

@@ -63,6 +63,10 @@ pub trait IncrementalSystem {
         0
     }
 
+    /// Undoes the last `update_active_set` (its re-solve failed and the
+    /// state converged before it is kept).
+    fn revert_active_set(&mut self) {}
+
     /// Called when an increment attempt is abandoned (before a cutback).
     fn rollback(&mut self) {}
 

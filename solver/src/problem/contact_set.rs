@@ -39,6 +39,8 @@ pub struct PairState {
     /// Segment plan derived from the assignment (empty for Gauss points).
     plan: Vec<Vec<u32>>,
     committed_plan: Vec<Vec<u32>>,
+    /// Assignment, plan and histories before the last active-set update.
+    before_update: Option<(Assignment, Vec<Vec<u32>>, Vec<PointState>)>,
 }
 
 /// All contact pairs of a problem.
@@ -66,6 +68,7 @@ impl ContactSet {
                 committed_assignment: Vec::new(),
                 plan: Vec::new(),
                 committed_plan: Vec::new(),
+                before_update: None,
             })
             .collect();
         ContactSet {
@@ -226,6 +229,7 @@ impl ContactSet {
                     changed += 1;
                 }
             }
+            ps.before_update = Some((ps.assignment.clone(), ps.plan.clone(), ps.states.clone()));
             std::mem::swap(&mut ps.assignment, &mut fresh);
             reexpress_history(&ps.pair, x, &mut ps.states, &ps.assignment);
             plan_segments(&ps.pair, x, &ps.assignment, &mut ps.plan);
@@ -241,6 +245,18 @@ impl ContactSet {
             commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
             ps.committed_assignment.clone_from(&ps.assignment);
             ps.committed_plan.clone_from(&ps.plan);
+        }
+    }
+
+    /// Back to the facets and histories before the last
+    /// [`update_active_set`](Self::update_active_set).
+    pub fn revert_active_set(&mut self) {
+        for ps in &mut self.pairs {
+            if let Some((assignment, plan, states)) = ps.before_update.take() {
+                ps.assignment = assignment;
+                ps.plan = plan;
+                ps.states = states;
+            }
         }
     }
 

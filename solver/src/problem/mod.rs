@@ -356,6 +356,12 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
         self.contact.as_mut().map_or(0, |c| c.update_active_set(&x))
     }
 
+    fn revert_active_set(&mut self) {
+        if let Some(contact) = &mut self.contact {
+            contact.revert_active_set();
+        }
+    }
+
     fn rollback(&mut self) {
         if let Some(contact) = &mut self.contact {
             contact.rollback();

@@ -202,6 +202,7 @@ fn run_in_pool(
         max_increments: 20_000,
         active_set_passes: 6,
         retry_below_iterations: 3,
+        keep_state_on_failed_pass: true,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;
