@@ -6,7 +6,8 @@
 //!   away from instabilities, and LL^T is the faster kernel) and falls back to
 //!   LDL^T without pivoting when a pivot is not positive.
 //! * [`SparseLu`]: LU with partial pivoting (COLAMD) for the unsymmetric
-//!   tangents that friction produces.
+//!   tangents that friction produces; [`SparseLu::single_precision`] keeps
+//!   f32 factors, for a preconditioner (the lagged GMRES of the SPP runs).
 //!
 //! The symbolic factorization is computed once per pattern; numeric storage
 //! and scratch memory are kept between factorizations. Parallelism is set
@@ -179,6 +180,9 @@ pub struct SparseLu {
     pattern: Option<Arc<CscPattern>>,
     symbolic: Option<SymbolicLu<usize>>,
     numeric: NumericLu<usize, f64>,
+    /// Single-precision factors (a preconditioner needs no more): half the
+    /// memory traffic of the triangular solves and twice the SIMD width.
+    single: Option<(NumericLu<usize, f32>, Vec<f32>, Vec<f32>)>,
     scratch: MemBuffer,
     factorized: bool,
 }
@@ -190,9 +194,18 @@ impl SparseLu {
             pattern: None,
             symbolic: None,
             numeric: NumericLu::new(),
+            single: None,
             scratch: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
             factorized: false,
         }
+    }
+
+    /// Factors in single precision and solves through them (for use as a
+    /// preconditioner only: the solution carries f32 round-off).
+    pub fn single_precision(threads: usize) -> Self {
+        let mut lu = Self::new(threads);
+        lu.single = Some((NumericLu::new(), Vec::new(), Vec::new()));
+        lu
     }
 }
 
@@ -232,17 +245,32 @@ impl LinearSolver for SparseLu {
         let p = &matrix.pattern;
         let a = SparseColMatRef::new(symbolic(p), &matrix.values);
         self.factorized = false;
-        sym.factorize_numeric_lu::<f64>(
-            &mut self.numeric,
-            a,
-            par(self.threads),
-            MemStack::new(&mut self.scratch),
-            Default::default(),
-        )
-        .map_err(|_| LinearSolverError::Singular {
+        let singular = LinearSolverError::Singular {
             n: p.n,
             solver: "lu",
-        })?;
+        };
+        if let Some((numeric, values, _)) = &mut self.single {
+            values.clear();
+            values.extend(matrix.values.iter().map(|&v| v as f32));
+            let a = SparseColMatRef::new(symbolic(p), values.as_slice());
+            sym.factorize_numeric_lu::<f32>(
+                numeric,
+                a,
+                par(self.threads),
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .map_err(|_| singular)?;
+        } else {
+            sym.factorize_numeric_lu::<f64>(
+                &mut self.numeric,
+                a,
+                par(self.threads),
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .map_err(|_| singular)?;
+        }
         self.factorized = true;
         Ok(())
     }
@@ -254,6 +282,22 @@ impl LinearSolver for SparseLu {
             .ok_or(LinearSolverError::NotAnalyzed)?;
         if !self.factorized {
             return Err(LinearSolverError::NotAnalyzed);
+        }
+        if let Some((numeric, _, x)) = &mut self.single {
+            x.clear();
+            x.extend(rhs.iter().map(|&v| v as f32));
+            let n = x.len();
+            let lu = faer::sparse::linalg::lu::LuRef::<'_, usize, f32>::new_unchecked(sym, numeric);
+            lu.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(x.as_mut_slice(), n, 1),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+            );
+            rhs.iter_mut()
+                .zip(x.iter())
+                .for_each(|(r, &v)| *r = v as f64);
+            return Ok(());
         }
         let lu =
             faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
@@ -304,6 +348,25 @@ mod tests {
         }
         let mut lu = SparseLu::new(1);
         check(&mut lu, &test_tridiagonal(200, 0.3, 2.5));
+    }
+
+    #[test]
+    fn single_precision_lu_solves_to_f32_round_off() {
+        let m = test_tridiagonal(200, 0.3, 2.5);
+        let n = m.pattern.n;
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; n];
+        m.mul_vec(&x, &mut b);
+        let mut lu = SparseLu::single_precision(2);
+        lu.factorize(&m).unwrap();
+        lu.solve_in_place(&mut b).unwrap();
+        let err = x
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // f32 round-off (6e-8) times a small condition number, not f64's.
+        assert!(err < 1e-5 && err > 1e-12, "error {err:e}");
     }
 
     #[test]

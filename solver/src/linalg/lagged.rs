@@ -260,4 +260,29 @@ mod tests {
             lu.stats
         );
     }
+
+    #[test]
+    fn a_single_precision_preconditioner_still_gives_double_precision_solves() {
+        let n = 300;
+        let m = test_tridiagonal(n, 0.3, 2.5);
+        let x: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).cos()).collect();
+        let mut b = vec![0.0; n];
+        m.mul_vec(&x, &mut b);
+        let mut s = LaggedKrylov::new(
+            SparseLu::single_precision(1),
+            LaggedSettings {
+                symmetric_part: false,
+                ..Default::default()
+            },
+        );
+        s.factorize(&m).unwrap();
+        s.solve_in_place(&mut b).unwrap();
+        let err = x
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-9, "GMRES to 1e-10 relative: {err:e}");
+        assert!(s.stats.gmres_iterations <= 4, "{:?}", s.stats);
+    }
 }

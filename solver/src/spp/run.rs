@@ -168,7 +168,7 @@ fn run_in_pool(
         refactor_above: 12,
         ..LaggedSettings::default()
     };
-    let mut lagged_lu = LaggedKrylov::new(SparseLu::new(params.threads), unsymmetric);
+    let mut lagged_lu = LaggedKrylov::new(SparseLu::single_precision(params.threads), unsymmetric);
     let mut lu = SparseLu::new(params.threads);
     let linear: &mut dyn LinearSolver = match params.linear_solver {
         LinearSolverChoice::Lu => &mut lu,
