@@ -84,6 +84,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         "peak normal force  {:.6e} N at u = {:.4} mm",
         s.peak_normal_force, s.u_at_peak_normal
     );
+    println!("mesh {} nodes  {} equations", s.nodes, s.free_dofs);
     println!(
         "increments {}  Newton iterations {}  separated {}  final u {:.4} mm",
         s.increments, s.newton_iterations, s.separated, s.final_u

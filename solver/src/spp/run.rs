@@ -54,6 +54,9 @@ pub struct SppSummary {
     pub factorizations: usize,
     /// GMRES iterations in all (lagged solver).
     pub gmres_iterations: usize,
+    /// Mesh size of the run: nodes and free dofs (equations).
+    pub nodes: usize,
+    pub free_dofs: usize,
 }
 
 /// A finished run: one record per increment and the summary.
@@ -223,6 +226,8 @@ fn run_in_pool(
             .max_kinetic_energy
             .max(p.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy));
         s.pattern_rebuilds = contact.pattern_rebuilds;
+        s.nodes = p.mesh.nodes.len();
+        s.free_dofs = p.dofs().n_free();
         if let Some(prev) = run.records.last() {
             s.driver_work += 0.5 * (rec.shear_force() + prev.shear_force()) * (rec.u - prev.u);
         }
