@@ -174,6 +174,9 @@ impl LinearSolver for SparseCholesky {
     }
 }
 
+/// f32 factors with the matrix values and a right-hand side in f32.
+type SingleLu = (NumericLu<usize, f32>, Vec<f32>, Vec<f32>);
+
 /// Sparse LU with partial pivoting.
 pub struct SparseLu {
     threads: usize,
@@ -182,7 +185,7 @@ pub struct SparseLu {
     numeric: NumericLu<usize, f64>,
     /// Single-precision factors (a preconditioner needs no more): half the
     /// memory traffic of the triangular solves and twice the SIMD width.
-    single: Option<(NumericLu<usize, f32>, Vec<f32>, Vec<f32>)>,
+    single: Option<SingleLu>,
     scratch: MemBuffer,
     factorized: bool,
 }
