@@ -32,11 +32,47 @@ impl CscMatrix {
         }
     }
 
-    /// y = A x
+    /// y = A x; on the current rayon pool's threads when the matrix is
+    /// large (column blocks of equal entry counts, each into its own
+    /// vector, summed at the end: the order of the sums is fixed, so the
+    /// result does not depend on scheduling).
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        use rayon::prelude::*;
+        let p = &self.pattern;
+        let threads = rayon::current_num_threads();
+        if threads == 1 || p.nnz() < 200_000 {
+            self.mul_columns(0..p.n, x, y);
+            return;
+        }
+        // Column ranges with about nnz / threads entries each.
+        let mut bounds = vec![0];
+        for t in 1..threads {
+            let target = p.nnz() * t / threads;
+            bounds.push(p.col_ptr.partition_point(|&k| k < target).min(p.n));
+        }
+        bounds.push(p.n);
+        let (first, rest) = (bounds[0]..bounds[1], &bounds[1..]);
+        let mut parts: Vec<Vec<f64>> = vec![Vec::new(); rest.len() - 1];
+        rayon::join(
+            || self.mul_columns(first, x, y),
+            || {
+                parts.par_iter_mut().enumerate().for_each(|(i, part)| {
+                    part.resize(p.n, 0.0);
+                    self.mul_columns(rest[i]..rest[i + 1], x, part);
+                })
+            },
+        );
+        for part in &parts {
+            y.iter_mut().zip(part).for_each(|(a, b)| *a += b);
+        }
+    }
+
+    /// y = A[:, cols] x[cols] (y overwritten).
+    fn mul_columns(&self, cols: std::ops::Range<usize>, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         let p = &self.pattern;
-        for (c, xc) in x.iter().enumerate().take(p.n) {
+        for c in cols {
+            let xc = x[c];
             for k in p.col_ptr[c]..p.col_ptr[c + 1] {
                 y[p.row_idx[k]] += self.values[k] * xc;
             }
@@ -89,6 +125,31 @@ pub trait LinearSolver: Send {
     /// The relative residual the next solves need (inexact Newton); direct
     /// solvers are exact and ignore it.
     fn set_relative_tolerance(&mut self, _tolerance: f64) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parallel_product_equals_the_sequential_one() {
+        let m = test_tridiagonal(120_000, 0.3, 2.5);
+        let x: Vec<f64> = (0..m.pattern.n).map(|i| (i as f64 * 0.1).sin()).collect();
+        let mut seq = vec![0.0; x.len()];
+        m.mul_columns(0..m.pattern.n, &x, &mut seq);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let mut par = vec![1.0; x.len()];
+        pool.install(|| m.mul_vec(&x, &mut par));
+        let err = seq
+            .iter()
+            .zip(&par)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-14, "{err:e}");
+    }
 }
 
 /// A tridiagonal test matrix: `diag` on the diagonal, -1 -/+ `skew` off it
