@@ -160,8 +160,10 @@ fn run_in_pool(
     let u_max = params.u_max();
     let n = problem.dofs().n_free();
     // One factorization reused over many iterations: GMRES on the current
-    // (unsymmetric) tangent, preconditioned by a Cholesky factorization of
-    // its symmetric part; or a fresh LU every iteration.
+    // (unsymmetric) tangent, preconditioned by a lagged LU in single
+    // precision (the default: half the memory traffic of f64 factors, GMRES
+    // still converges in f64) or a Cholesky factorization of its symmetric
+    // part; or a fresh f64 LU every iteration.
     let mut lagged_chol = LaggedKrylov::new(
         SparseCholesky::new(params.threads),
         LaggedSettings::default(),
