@@ -10,19 +10,7 @@
 # Usage: bench/service.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q
-bin=./target/release/spp
-work=$(mktemp -d)
-server=
-trap '[ -n "$server" ] && kill "$server" 2>/dev/null; rm -rf "$work"' EXIT
-load() { sed -E 's/.*load average: //' <<< "$(uptime)"; }
-# CPU seconds from /proc/<pid>/stat: utime + stime (own threads), or with
-# "children" cutime + cstime (waited-for descendants).
-cpu() {
-  awk -v tck="$(getconf CLK_TCK)" -v which="${2:-own}" '{
-    sub(/.*\) /, ""); o = (which == "children") ? 14 : 12
-    printf "%.2f", ($o + $(o + 1)) / tck }' "/proc/$1/stat"
-}
+source bench/common.sh
 load0=$(load)
 configs=("1 4.8" "1 3.8" "1 2.8" "1 1.8" "1 0.8" "0.5 2.8")
 n=${#configs[@]}
@@ -36,10 +24,7 @@ direct=$(awk "BEGIN {print $t1 - $t0}")
 direct_cpu=$(awk "BEGIN {print $(cpu $$ children) - $c0}")
 
 load1=$(load)
-$bin serve --data-dir "$work/data" --bind 127.0.0.1:0 --cores 2 > "$work/serve.out" 2> "$work/serve.log" &
-server=$!
-until grep -q listening "$work/serve.out" 2>/dev/null; do sleep 0.1; done
-url=$(sed -n 's/.*listening on //p' "$work/serve.out")
+start_server
 cases=$(printf '%s\n' "${configs[@]}" | awk '{printf "%s{\"lx\": %s, \"hc\": %s}", (NR > 1 ? "," : ""), $1, $2}')
 c0=$(cpu "$server")
 t0=$(date +%s.%N)

@@ -12,19 +12,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 s=${1:-0.5}
 se=${2:-2}
-cargo build --release -q
-bin=./target/release/spp
-work=$(mktemp -d)
-server=
-trap '[ -n "$server" ] && kill "$server" 2>/dev/null; rm -rf "$work"' EXIT
-load() { sed -E 's/.*load average: //' <<< "$(uptime)"; }
-cpu() {
-  awk -v tck="$(getconf CLK_TCK)" '{ sub(/.*\) /, ""); printf "%.1f", ($12 + $13) / tck }' "/proc/$1/stat"
-}
-$bin serve --data-dir "$work/data" --bind 127.0.0.1:0 --cores 2 > "$work/serve.out" 2> "$work/serve.log" &
-server=$!
-until grep -q listening "$work/serve.out" 2>/dev/null; do sleep 0.1; done
-url=$(sed -n 's/.*listening on //p' "$work/serve.out")
+source bench/common.sh
+start_server
 
 echo "l_x = 0 (refused by design):"
 curl -s -X POST "$url/v1/sweeps" \

@@ -100,6 +100,25 @@ pub fn adhesive_range(law: &InterfaceLaw) -> f64 {
     law.adhesion.map_or(0.0, |a| a.range)
 }
 
+/// Pressure (MPa) over which the interfacial shear strength ramps up from
+/// zero: tau0 applies where the surfaces press, and a step from 0 to tau0 at
+/// p = 0+ makes every point at the patch edge toggle between a free and a
+/// tau0-loaded state (measured: the coarse SPP run with tau0 = 0.008 MPa
+/// crawled at 5e-4 mm per increment). 1e-3 MPa is below 2% of the pressures
+/// of the verification block and the SPP patches.
+pub const SHEAR_STRENGTH_RAMP: f64 = 1e-3;
+
+/// tau0 s(p / p_r) with s(x) = x (2 - x) on [0, 1] and 1 beyond: continuous
+/// with a continuous slope, tau0 itself for p >= p_r.
+fn shear_strength_at<T: Real>(p: T, law: &InterfaceLaw) -> T {
+    let tau0 = law.shear_strength;
+    if tau0 == 0.0 || p.val() >= SHEAR_STRENGTH_RAMP {
+        return T::cst(tau0);
+    }
+    let x = p * (1.0 / SHEAR_STRENGTH_RAMP);
+    x * (T::cst(2.0) - x) * tau0
+}
+
 /// Coulomb return map: the tangential traction on the slave from the
 /// tangential gap `g_t` (mm, relative to the anchor) and the compressive
 /// pressure `p` (MPa).
@@ -108,7 +127,7 @@ pub fn friction_return_map<T: Real>(g_t: V3<T>, p: T, law: &InterfaceLaw) -> (V3
     if p.val() <= 0.0 {
         return (zero, ContactState::Open);
     }
-    let limit = p * law.friction_coefficient + law.shear_strength;
+    let limit = p * law.friction_coefficient + shear_strength_at(p, law);
     if limit.val() <= 0.0 {
         // Frictionless: everything slides, no tangential stiffness.
         return (zero, ContactState::Slip);
@@ -166,6 +185,25 @@ mod tests {
         // Uzawa: the multiplier shifts the pressure; p is never negative.
         assert!((compressive_pressure(0.002, 0.5, &l) - 0.3).abs() < 1e-15);
         assert_eq!(compressive_pressure(0.01, 0.5, &l), 0.0);
+    }
+
+    // The shear strength ramps in over SHEAR_STRENGTH_RAMP: zero at p = 0+,
+    // tau0 from the ramp's end on, continuous with a continuous slope.
+    #[test]
+    fn shear_strength_ramps_in_continuously_with_the_pressure() {
+        let l = law(0.0, 0.25);
+        let pr = SHEAR_STRENGTH_RAMP;
+        assert_eq!(shear_strength_at(pr, &l), 0.25);
+        assert_eq!(shear_strength_at(10.0 * pr, &l), 0.25);
+        assert!(shear_strength_at(1e-12, &l) < 1e-8);
+        let (below, above) = (shear_strength_at(pr * (1.0 - 1e-9), &l), 0.25);
+        assert!((above - below).abs() < 1e-9);
+        // Slope 2 tau0 / p_r at 0, 0 at the end of the ramp.
+        let h = 1e-9 * pr;
+        let s0 = shear_strength_at(h, &l) / h;
+        assert!((s0 - 2.0 * 0.25 / pr).abs() < 1e-6 * s0);
+        let s1 = (shear_strength_at(pr, &l) - shear_strength_at(pr - h, &l)) / h;
+        assert!(s1.abs() < 1e-3 * s0);
     }
 
     // Simpson's rule is exact for the cubic a(g): work to 1e-14 relative; the

@@ -319,7 +319,7 @@ impl LinearSolver for SparseLu {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_tridiagonal;
+    use super::super::{max_abs_diff, test_tridiagonal};
     use super::*;
 
     fn check(solver: &mut dyn LinearSolver, m: &CscMatrix) {
@@ -330,11 +330,7 @@ mod tests {
         solver.factorize(m).unwrap();
         solver.solve_in_place(&mut b).unwrap();
         // A well-conditioned (diagonally dominant) system: 1e-12 absolute.
-        let err = x
-            .iter()
-            .zip(&b)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&x, &b);
         assert!(err < 1e-12, "{} error {err:e}", solver.name());
     }
 
@@ -363,11 +359,7 @@ mod tests {
         let mut lu = SparseLu::single_precision(2);
         lu.factorize(&m).unwrap();
         lu.solve_in_place(&mut b).unwrap();
-        let err = x
-            .iter()
-            .zip(&b)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&x, &b);
         // f32 round-off (6e-8) times a small condition number, not f64's.
         assert!(err < 1e-5 && err > 1e-12, "error {err:e}");
     }

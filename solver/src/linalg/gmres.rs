@@ -129,6 +129,7 @@ pub fn gmres(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::max_abs_diff;
 
     #[test]
     fn gmres_solves_an_unsymmetric_system_with_and_without_a_preconditioner() {
@@ -151,11 +152,7 @@ mod tests {
         let mut x = vec![0.0; n];
         let o = gmres(&b, &mut x, 20, 500, 1e-12, apply, |_| {});
         assert!(o.converged, "{o:?}");
-        let err = x
-            .iter()
-            .zip(&x_true)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&x, &x_true);
         // Relative residual 1e-12 on a condition number ~ 10: error < 1e-10.
         assert!(err < 1e-10, "{err:e}");
         // Diagonal (Jacobi) preconditioning converges in fewer iterations.

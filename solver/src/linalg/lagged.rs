@@ -216,7 +216,7 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{test_tridiagonal, SparseCholesky, SparseLu};
+    use super::super::{max_abs_diff, test_tridiagonal, SparseCholesky, SparseLu};
     use super::*;
 
     #[test]
@@ -234,11 +234,7 @@ mod tests {
             m.mul_vec(&x, &mut b);
             s.factorize(&m).unwrap();
             s.solve_in_place(&mut b).unwrap();
-            let err = x
-                .iter()
-                .zip(&b)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let err = max_abs_diff(&x, &b);
             // GMRES to 1e-10 relative on a well-conditioned matrix.
             assert!(err < 1e-8, "skew {skew}: {err:e}");
         }
@@ -277,11 +273,7 @@ mod tests {
         );
         s.factorize(&m).unwrap();
         s.solve_in_place(&mut b).unwrap();
-        let err = x
-            .iter()
-            .zip(&b)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&x, &b);
         assert!(err < 1e-9, "GMRES to 1e-10 relative: {err:e}");
         assert!(s.stats.gmres_iterations <= 4, "{:?}", s.stats);
     }

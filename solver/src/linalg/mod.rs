@@ -143,13 +143,18 @@ mod tests {
             .unwrap();
         let mut par = vec![1.0; x.len()];
         pool.install(|| m.mul_vec(&x, &mut par));
-        let err = seq
-            .iter()
-            .zip(&par)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&seq, &par);
         assert!(err < 1e-14, "{err:e}");
     }
+}
+
+/// Largest |a_i - b_i| (test error measure).
+#[cfg(test)]
+pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 /// A tridiagonal test matrix: `diag` on the diagonal, -1 -/+ `skew` off it
