@@ -127,27 +127,6 @@ pub trait LinearSolver: Send {
     fn set_relative_tolerance(&mut self, _tolerance: f64) {}
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parallel_product_equals_the_sequential_one() {
-        let m = test_tridiagonal(120_000, 0.3, 2.5);
-        let x: Vec<f64> = (0..m.pattern.n).map(|i| (i as f64 * 0.1).sin()).collect();
-        let mut seq = vec![0.0; x.len()];
-        m.mul_columns(0..m.pattern.n, &x, &mut seq);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(3)
-            .build()
-            .unwrap();
-        let mut par = vec![1.0; x.len()];
-        pool.install(|| m.mul_vec(&x, &mut par));
-        let err = max_abs_diff(&seq, &par);
-        assert!(err < 1e-14, "{err:e}");
-    }
-}
-
 /// Largest |a_i - b_i| (test error measure).
 #[cfg(test)]
 pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -179,4 +158,25 @@ pub(crate) fn test_tridiagonal(n: usize, skew: f64, diag: f64) -> CscMatrix {
         }
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parallel_product_equals_the_sequential_one() {
+        let m = test_tridiagonal(120_000, 0.3, 2.5);
+        let x: Vec<f64> = (0..m.pattern.n).map(|i| (i as f64 * 0.1).sin()).collect();
+        let mut seq = vec![0.0; x.len()];
+        m.mul_columns(0..m.pattern.n, &x, &mut seq);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let mut par = vec![1.0; x.len()];
+        pool.install(|| m.mul_vec(&x, &mut par));
+        let err = max_abs_diff(&seq, &par);
+        assert!(err < 1e-14, "{err:e}");
+    }
 }
