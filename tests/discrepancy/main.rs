@@ -5,7 +5,16 @@
 //! Coarse meshes (s = 0.75 mm, substrate elements up to 2 mm), the
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
 //!
-//! Status (measured on the shared 2-core machine, load about 9): the null
+//! Status, 14 Dec 2026 (session 4): with the ~2x faster solver the null
+//! case's workflow did 86 of its 100 jobs in 22 min before it was stopped:
+//! its tau0 = 0.008 MPa candidate runs crawled (870 increments for one),
+//! because the shear strength stepped from 0 to tau0 at p = 0+. The law now
+//! ramps tau0 in over p < 1e-3 MPa (`contact::law::SHEAR_STRENGTH_RAMP`;
+//! the same coarse run: 575 increments in 60 s -> 6 increments in 1 s). The
+//! baseline's refinement had moved to mu 0.3875 / 0.41 (near the true 0.4).
+//! The three tests have not been rerun to the end since that fix.
+//!
+//! Earlier status (measured on the shared 2-core machine, load about 9): the null
 //! case takes 470 s for the workflow (42 jobs) plus 33 s for synth, and
 //! FAILS today: mu is recovered as 0.30, not 0.4 +- 0.03. The coarse SPP
 //! response is not smooth in mu at l_x = 1, H_c = 2.8: mu = 0.4 follows one
