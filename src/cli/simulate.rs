@@ -50,6 +50,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             for f in &report.failures {
                 eprintln!("    cut back: {f}");
             }
+            for k in &report.kept_states {
+                eprintln!("    kept: {k}");
+            }
             let t = &report.timings;
             eprintln!(
                 "    step {:.3e}  active-set passes {} (pending {})  assembly {:.2}s  factor {:.2}s  solve {:.2}s  residuals {:?}",

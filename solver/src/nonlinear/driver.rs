@@ -78,6 +78,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     let mut converged = vec![0.0; n];
     let mut cutbacks = 0;
     let mut failures = Vec::new();
+    let mut kept_states = Vec::new();
     while lambda < 1.0 {
         if reports.len() >= settings.max_increments {
             return Err(SolveError::NoConvergence {
@@ -129,7 +130,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                         total.assembly += t.elapsed();
                         o.iterations += again.iterations;
                         o.timings += again.timings;
-                        failures.push(format!(
+                        kept_states.push(format!(
                             "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
                             again.failure.as_deref().unwrap_or("no convergence")
                         ));
@@ -191,6 +192,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             active_set_passes,
             active_set_pending,
             failures: std::mem::take(&mut failures),
+            kept_states: std::mem::take(&mut kept_states),
             timings: o.timings,
         };
         cutbacks = 0;
