@@ -258,6 +258,43 @@ mod tests {
     }
 
     #[test]
+    fn a_new_pattern_reuses_the_factors_while_gmres_copes() {
+        // Tridiagonal factors, then a matrix with two more diagonals (as
+        // when contact couples new nodes): no refactorization, exact solve.
+        let n = 300;
+        let base = test_tridiagonal(n, 0.2, 2.5);
+        let mut s = LaggedKrylov::new(
+            SparseLu::new(1),
+            LaggedSettings {
+                symmetric_part: false,
+                ..Default::default()
+            },
+        );
+        s.factorize(&base).unwrap();
+        let cols = (0..n)
+            .map(|c| (c.saturating_sub(2)..(c + 3).min(n)).collect())
+            .collect();
+        let wider = Arc::new(CscPattern::from_columns(cols));
+        let mut m = CscMatrix::zeros(wider.clone());
+        for c in 0..n {
+            for k in wider.col_ptr[c]..wider.col_ptr[c + 1] {
+                let r = wider.row_idx[k];
+                m.values[k] = match base.pattern.position(r, c) {
+                    Some(kb) => base.values[kb],
+                    None => 0.05,
+                };
+            }
+        }
+        let x: Vec<f64> = (0..n).map(|i| (0.2 * i as f64).sin()).collect();
+        let mut b = vec![0.0; n];
+        m.mul_vec(&x, &mut b);
+        s.factorize(&m).unwrap();
+        s.solve_in_place(&mut b).unwrap();
+        assert_eq!(s.stats.factorizations, 1, "{:?}", s.stats);
+        assert!(max_abs_diff(&x, &b) < 1e-8);
+    }
+
+    #[test]
     fn a_single_precision_preconditioner_still_gives_double_precision_solves() {
         let n = 300;
         let m = test_tridiagonal(n, 0.3, 2.5);
