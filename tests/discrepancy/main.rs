@@ -12,7 +12,10 @@
 //! ramps tau0 in over p < 1e-3 MPa (`contact::law::SHEAR_STRENGTH_RAMP`;
 //! the same coarse run: 575 increments in 60 s -> 6 increments in 1 s). The
 //! baseline's refinement had moved to mu 0.3875 / 0.41 (near the true 0.4).
-//! The three tests have not been rerun to the end since that fix.
+//! After that fix the null case PASSES: verdict none, mu = 0.387 +- 0.002
+//! (true 0.4, bound 0.03), gap 0.0223, 100 jobs, workflow 906 s, test 933 s
+//! (2 cores, partly shared with a compile) - too slow to join CI alone
+//! (the bound is 20 min for all three). The other two were not rerun.
 //!
 //! Earlier status (measured on the shared 2-core machine, load about 9): the null
 //! case takes 470 s for the workflow (42 jobs) plus 33 s for synth, and
@@ -143,7 +146,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "500 s on the shared machine, fails today (mu 0.30): see the module docs"]
+#[ignore = "passes since the shear-strength ramp, but takes 933 s (14 Dec): see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
