@@ -15,7 +15,10 @@
 //! After that fix the null case PASSES: verdict none, mu = 0.387 +- 0.002
 //! (true 0.4, bound 0.03), gap 0.0223, 100 jobs, workflow 906 s, test 933 s
 //! (2 cores, partly shared with a compile) - too slow to join CI alone
-//! (the bound is 20 min for all three). The other two were not rerun.
+//! (the bound is 20 min for all three). The hidden tip contact case, rerun
+//! the same day: 288 s, FAILS with verdict none; its l_x = 1, H_c = 2.8 run
+//! (l_z 0.58, untouched by the hidden effect) misfits most (gap 0.235, own
+//! best mu at the lowest node 0.3). Hidden adhesion was not rerun.
 //!
 //! Earlier status (measured on the shared 2-core machine, load about 9): the null
 //! case takes 470 s for the workflow (42 jobs) plus 33 s for synth, and
