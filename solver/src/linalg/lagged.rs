@@ -219,6 +219,18 @@ mod tests {
     use super::super::{max_abs_diff, test_tridiagonal, SparseCholesky, SparseLu};
     use super::*;
 
+    /// GMRES preconditioned by `inner`, factoring K itself (not its
+    /// symmetric part).
+    fn lagged_lu(inner: SparseLu) -> LaggedKrylov<SparseLu> {
+        LaggedKrylov::new(
+            inner,
+            LaggedSettings {
+                symmetric_part: false,
+                ..Default::default()
+            },
+        )
+    }
+
     #[test]
     fn reuses_one_factorization_over_changing_unsymmetric_matrices() {
         let n = 300;
@@ -239,13 +251,7 @@ mod tests {
             assert!(err < 1e-8, "skew {skew}: {err:e}");
         }
         assert_eq!(s.stats.factorizations, 1, "{:?}", s.stats);
-        let mut lu = LaggedKrylov::new(
-            SparseLu::new(1),
-            LaggedSettings {
-                symmetric_part: false,
-                ..Default::default()
-            },
-        );
+        let mut lu = lagged_lu(SparseLu::new(1));
         let m = test_tridiagonal(n, 0.3, 2.5);
         let mut b = vec![1.0; n];
         lu.factorize(&m).unwrap();
@@ -263,13 +269,7 @@ mod tests {
         // when contact couples new nodes): no refactorization, exact solve.
         let n = 300;
         let base = test_tridiagonal(n, 0.2, 2.5);
-        let mut s = LaggedKrylov::new(
-            SparseLu::new(1),
-            LaggedSettings {
-                symmetric_part: false,
-                ..Default::default()
-            },
-        );
+        let mut s = lagged_lu(SparseLu::new(1));
         s.factorize(&base).unwrap();
         let cols = (0..n)
             .map(|c| (c.saturating_sub(2)..(c + 3).min(n)).collect())
@@ -301,13 +301,7 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).cos()).collect();
         let mut b = vec![0.0; n];
         m.mul_vec(&x, &mut b);
-        let mut s = LaggedKrylov::new(
-            SparseLu::single_precision(1),
-            LaggedSettings {
-                symmetric_part: false,
-                ..Default::default()
-            },
-        );
+        let mut s = lagged_lu(SparseLu::single_precision(1));
         s.factorize(&m).unwrap();
         s.solve_in_place(&mut b).unwrap();
         let err = max_abs_diff(&x, &b);
