@@ -27,6 +27,10 @@ pub struct IncrementSettings {
     /// that converged before the change (the change waits for the next
     /// increment) instead of cutting the step back.
     pub keep_state_on_failed_pass: bool,
+    /// An increment whose active-set passes end with changes still pending
+    /// (points cycling between facets, or the passes ran out) is accepted
+    /// only if its step is at most this; a longer one is cut back.
+    pub pending_step_limit: f64,
 }
 
 impl Default for IncrementSettings {
@@ -42,6 +46,7 @@ impl Default for IncrementSettings {
             active_set_passes: 5,
             retry_below_iterations: usize::MAX,
             keep_state_on_failed_pass: false,
+            pending_step_limit: f64::INFINITY,
         }
     }
 }
@@ -143,6 +148,12 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 o.residual_history.extend(again.residual_history);
                 o.energy_history.extend(again.energy_history);
                 o.timings += again.timings;
+            }
+            if o.converged && pending > 0 && h > settings.pending_step_limit {
+                o.converged = false;
+                o.failure = Some(format!(
+                    "{pending} active-set changes still pending after {passes} passes"
+                ));
             }
             if o.converged {
                 outcome = Some((o, passes, pending));

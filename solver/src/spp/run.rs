@@ -208,6 +208,12 @@ fn run_in_pool(
         active_set_passes: 6,
         retry_below_iterations: 3,
         keep_state_on_failed_pass: true,
+        // Measured on the coarse mesh (s = 0.75) at l_x = 1, H_c = 2.8,
+        // mu = 0.4: an increment of 0.2 mm accepted with 16 points still
+        // switching facets put the run on a spurious branch (normal force
+        // 26% low at u = 2 mm, 0.228 vs 0.307 N with 0.05 mm increments);
+        // with this limit it follows the small-increment path within 0.3%.
+        pending_step_limit: 0.25 * params.max_increment / u_max,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;

@@ -55,6 +55,22 @@ fn peak_shear(records: &[IncrementRecord]) -> (usize, f64) {
         .fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a })
 }
 
+/// Pressure-weighted agreement of the slip directions of the pressed
+/// points: |sum p s/|s|| / sum p, 1 when all slip along one direction.
+fn slip_coherence(r: &IncrementRecord) -> f64 {
+    let (mut sum, mut weight) = ([0.0; 3], 0.0);
+    for p in r.patch.iter().filter(|p| p.pressure > 0.0) {
+        let n = p.slip.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if n > 0.0 {
+            for k in 0..3 {
+                sum[k] += p.pressure * p.slip[k] / n;
+            }
+            weight += p.pressure;
+        }
+    }
+    sum.iter().map(|v| v * v).sum::<f64>().sqrt() / weight.max(f64::MIN_POSITIVE)
+}
+
 /// Mean z of the slip increments of slipping points (top relative to bottom).
 fn mean_slip_z(r: &IncrementRecord) -> Option<f64> {
     let z: Vec<f64> = r
@@ -108,15 +124,35 @@ fn spp_run_to_separation_shows_the_papers_features() {
     assert!(c < b && r[b].normal_force() < 0.95 * fn_c);
 
     // First slip phase: from contact onset until points first stick, every
-    // point slips and CS/CN = mu within 2% (SPEC 5). The first contact
-    // increment is skipped: its points have no friction history yet.
+    // point slips. Where the slip directions agree, CS/CN = mu within 2%
+    // (SPEC 5). Once the top pillar's tip rim enters the patch (u = 1.26 mm
+    // here, 0.95 mm at s = 0.5) its points slip along +y while the lateral
+    // patch slips along -z, so the resultant friction force is shorter than
+    // mu CN although every point slips: CS/CN falls to 0.92 mu before the
+    // first stick (0.89 mu at s = 0.5, where the increment length does not
+    // change it). The paper reports CS/CN = mu up to A; this model matches
+    // that only until the rim touches. (Before 15 Dec 2026 this test passed
+    // on a spurious branch with 0.2 mm increments on which all points
+    // slipped along one direction: see increment_length_does_not_change_the_path.)
+    // The first contact increment is skipped: its points have no friction
+    // history yet.
     let onset = r.iter().position(|x| x.n_contact > 0).unwrap();
     let first_stick = r.iter().position(|x| x.stick_fraction > 0.0).unwrap();
+    let coherent: Vec<&IncrementRecord> = r[onset + 1..first_stick]
+        .iter()
+        .filter(|x| slip_coherence(x) > 0.99)
+        .collect();
+    eprintln!(
+        "first slip phase u in [{:.3}, {:.3}] mm, {} increments with a common slip direction",
+        r[onset].u,
+        r[first_stick].u,
+        coherent.len()
+    );
     assert!(
-        first_stick > onset + 2,
+        coherent.len() >= 3,
         "a first slip phase of several increments"
     );
-    for x in &r[onset + 1..first_stick] {
+    for x in &coherent {
         let ratio = x.cs_over_cn() / mu;
         assert!(
             (ratio - 1.0).abs() < 0.02,
@@ -195,4 +231,41 @@ fn driving_speed_does_not_change_the_peak() {
     eprintln!("peak F_s at 0.2 mm/s {fast:.6} N, at 0.05 mm/s {slow:.6} N");
     // Issue 3 acceptance: within 2%.
     assert!((fast - slow).abs() < 0.02 * fast);
+}
+
+/// Forces (shear, normal) at driver displacement `u`, linearly interpolated.
+fn forces_at(records: &[IncrementRecord], u: f64) -> (f64, f64) {
+    let i = records
+        .partition_point(|r| r.u < u)
+        .clamp(1, records.len() - 1);
+    let (a, b) = (&records[i - 1], &records[i]);
+    let t = ((u - a.u) / (b.u - a.u)).clamp(0.0, 1.0);
+    let lerp = |x: f64, y: f64| x + t * (y - x);
+    (
+        lerp(a.shear_force(), b.shear_force()),
+        lerp(a.normal_force(), b.normal_force()),
+    )
+}
+
+// The friction path does not depend on the increment length. Measured
+// before the driver's pending-change limit: with 0.2 mm increments an
+// increment accepted while 16 points still switched facets put this run on
+// another branch (F_n 0.228 N at u = 2 mm against 0.307 N with 0.05 mm
+// increments, 26%); after it, 0.3% apart.
+#[test]
+fn increment_length_does_not_change_the_path() {
+    let at = |max_increment: f64| {
+        let params = SppParams {
+            max_increment,
+            ..coarse(1.0, 2.8, 0.4, Some(3.0))
+        };
+        let records = run(&params).records;
+        [2.0, 3.0].map(|u| forces_at(&records, u))
+    };
+    let (long, short) = (at(0.2), at(0.05));
+    for ((s1, n1), (s2, n2)) in long.iter().zip(&short) {
+        eprintln!("F_s {s1:.5} / {s2:.5} N, F_n {n1:.5} / {n2:.5} N (0.2 / 0.05 mm increments)");
+        assert!((s1 - s2).abs() < 0.01 * s2, "shear {s1} vs {s2}");
+        assert!((n1 - n2).abs() < 0.01 * n2, "normal {n1} vs {n2}");
+    }
 }
