@@ -62,8 +62,8 @@ fn slip_coherence(r: &IncrementRecord) -> f64 {
     for p in r.patch.iter().filter(|p| p.pressure > 0.0) {
         let n = p.slip.iter().map(|v| v * v).sum::<f64>().sqrt();
         if n > 0.0 {
-            for k in 0..3 {
-                sum[k] += p.pressure * p.slip[k] / n;
+            for (total, slip) in sum.iter_mut().zip(p.slip) {
+                *total += p.pressure * slip / n;
             }
             weight += p.pressure;
         }
