@@ -22,7 +22,7 @@
 //!   around the best point five times.
 
 use super::observed::{Observed, Phase};
-use crate::measured::curve::prepare;
+use crate::measured::curve::prepare_between;
 use crate::measured::PreparedCurve;
 
 /// The prediction of one node for every configuration, already scaled.
@@ -67,14 +67,29 @@ impl Node {
 
     /// The node from simulated histories (one per configuration, in the
     /// order of `obs`); fails when a simulated curve cannot be aligned.
+    ///
+    /// Each simulated curve is aligned on the same stretch of force as its
+    /// measured one: the window of the measured rise fit, divided by the
+    /// scale (forces scale with G). The scale comes from a first alignment
+    /// on each curve's own window; the slopes of the second give the
+    /// node's scale.
     pub fn new(obs: &[Observed], sims: &[super::model::SimCurve]) -> anyhow::Result<Node> {
-        let mut curves = Vec::with_capacity(obs.len());
-        for (o, s) in obs.iter().zip(sims) {
-            let c = prepare(&s.u, &s.shear, &s.normal, &o.grid).map_err(|e| {
-                anyhow::anyhow!("the simulated curve for {} cannot be aligned: {e}", o.name)
-            })?;
-            curves.push(c);
-        }
+        let align = |scale: Option<f64>| -> anyhow::Result<Vec<PreparedCurve>> {
+            obs.iter()
+                .zip(sims)
+                .map(|(o, s)| {
+                    let levels = scale.map(|k| {
+                        let (low, high) = o.curve.fit.levels;
+                        (low / k, high / k)
+                    });
+                    prepare_between(&s.u, &s.shear, &s.normal, &o.grid, levels).map_err(|e| {
+                        anyhow::anyhow!("the simulated curve for {} cannot be aligned: {e}", o.name)
+                    })
+                })
+                .collect()
+        };
+        let (first, _) = slope_scale(obs, &align(None)?);
+        let curves = align(Some(first))?;
         let (scale, _) = slope_scale(obs, &curves);
         let scaled = |v: &[Option<f64>]| v.iter().map(|x| x.map(|y| scale * y)).collect();
         Ok(Node {

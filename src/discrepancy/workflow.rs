@@ -27,7 +27,7 @@ use super::report::{
     Candidate, ConfigReport, Locate, ParameterValue, Report, Signature, SignatureKind,
 };
 use super::surface::{misfits, phase_residuals, Misfit, Node, Prediction, Surface};
-use crate::measured::curve::prepare;
+use crate::measured::curve::prepare_between;
 use std::collections::BTreeMap;
 
 /// The workflow's settings (defaults documented on each field).
@@ -117,7 +117,7 @@ fn unscaled(obs: &[Observed], sims: &[SimCurve]) -> anyhow::Result<Prediction> {
     obs.iter()
         .zip(sims)
         .map(|(o, s)| {
-            let c = prepare(&s.u, &s.shear, &s.normal, &o.grid)
+            let c = prepare_between(&s.u, &s.shear, &s.normal, &o.grid, Some(o.curve.fit.levels))
                 .map_err(|e| anyhow::anyhow!("confirmation run for {}: {e}", o.name))?;
             Ok((c.shear, c.normal))
         })

@@ -44,7 +44,20 @@ pub struct RiseFit {
     pub origin: f64,
     /// Samples in the fit.
     pub samples: usize,
+    /// The window's shear forces (N): the rise between them was fitted.
+    pub levels: (f64, f64),
 }
+
+/// Samples in the window from which the fit is the least-squares line of
+/// the samples themselves (a measured curve); with fewer (a simulated
+/// curve: an increment every 0.1 to 0.2 mm) it is the least-squares line
+/// of the piecewise-linear curve between the window's crossings, so both
+/// kinds of curve get the same estimator (measured: the line through the
+/// samples and the line through the two crossings of a simulated curve
+/// put the origin of a bending rise, l_x = 0.5, in different places).
+pub const DENSE_RISE: usize = 20;
+/// Points at which the piecewise-linear curve is sampled for its fit.
+const CONTINUOUS_POINTS: usize = 101;
 
 /// Moving average over 2k + 1 samples (fewer at the ends).
 fn smooth(y: &[f64], k: usize) -> Vec<f64> {
@@ -67,6 +80,18 @@ fn smooth(y: &[f64], k: usize) -> Vec<f64> {
 /// noiseless simulated curve) it is the line through the two crossings,
 /// interpolated linearly.
 pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
+    fit_rise_between(u, shear, None)
+}
+
+/// [`fit_rise`] with the window given as shear forces `(low, high)` (N),
+/// for a simulated curve compared with a measured one: both are then
+/// aligned on the same stretch of force. None, or a `high` above this
+/// curve's peak: RISE_LOW and RISE_HIGH of its own peak.
+pub fn fit_rise_between(
+    u: &[f64],
+    shear: &[f64],
+    levels: Option<(f64, f64)>,
+) -> Result<RiseFit, CurveError> {
     let smooth = smooth(shear, shear.len() / 200);
     let (k_peak, peak) = smooth
         .iter()
@@ -76,32 +101,24 @@ pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
     if peak <= 0.0 {
         return Err(CurveError::NoRise);
     }
-    let (low, high) = (RISE_LOW * peak, RISE_HIGH * peak);
+    let (low, high) = match levels {
+        Some((low, high)) if high < peak && low > 0.0 && low < high => (low, high),
+        _ => (RISE_LOW * peak, RISE_HIGH * peak),
+    };
     let end = (0..=k_peak).find(|&i| smooth[i] >= high).unwrap_or(k_peak);
     let start = (0..end)
         .rev()
         .find(|&i| smooth[i] < low)
         .map_or(0, |i| i + 1);
     let idx: Vec<usize> = (start..end).collect();
-    if idx.len() >= 5 {
-        let n = idx.len() as f64;
-        let (mx, my) = idx
-            .iter()
-            .fold((0.0, 0.0), |a, &i| (a.0 + u[i] / n, a.1 + shear[i] / n));
-        let (sxy, sxx) = idx.iter().fold((0.0, 0.0), |a, &i| {
-            (
-                a.0 + (u[i] - mx) * (shear[i] - my),
-                a.1 + (u[i] - mx).powi(2),
-            )
-        });
-        let slope = sxy / sxx;
-        if slope.is_nan() || slope <= 0.0 {
-            return Err(CurveError::NoRise);
-        }
+    if idx.len() >= DENSE_RISE {
+        let points: Vec<(f64, f64)> = idx.iter().map(|&i| (u[i], shear[i])).collect();
+        let (slope, origin) = line(&points).ok_or(CurveError::NoRise)?;
         return Ok(RiseFit {
             slope,
-            origin: mx - my / slope,
+            origin,
             samples: idx.len(),
+            levels: (low, high),
         });
     }
     if start == 0 || end <= start.saturating_sub(1) {
@@ -116,12 +133,40 @@ pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
     if u_high.is_nan() || u_high <= u_low {
         return Err(CurveError::ShortRise(idx.len()));
     }
-    let slope = (high - low) / (u_high - u_low);
+    // The piecewise-linear curve between the crossings, sampled evenly.
+    let points: Vec<(f64, f64)> = (0..CONTINUOUS_POINTS)
+        .map(|j| {
+            let x = u_low + (u_high - u_low) * j as f64 / (CONTINUOUS_POINTS - 1) as f64;
+            let i = u.partition_point(|&v| v < x).clamp(1, u.len() - 1);
+            let f = if u[i] > u[i - 1] {
+                ((x - u[i - 1]) / (u[i] - u[i - 1])).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            (x, smooth[i - 1] + f * (smooth[i] - smooth[i - 1]))
+        })
+        .collect();
+    let (slope, origin) = line(&points).ok_or(CurveError::ShortRise(idx.len()))?;
     Ok(RiseFit {
         slope,
-        origin: u_low - low / slope,
+        origin,
         samples: idx.len(),
+        levels: (low, high),
     })
+}
+
+/// Least-squares line through `points`: (slope, zero crossing); None
+/// unless the slope is positive.
+fn line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |a, p| {
+        (a.0 + (p.0 - mx) * (p.1 - my), a.1 + (p.0 - mx).powi(2))
+    });
+    let slope = sxy / sxx;
+    (slope > 0.0).then_some((slope, mx - my / slope))
 }
 
 /// Resamples `y(x)` (x non-decreasing) at `grid`; None outside the data.
@@ -217,7 +262,19 @@ pub fn prepare(
     normal: &[f64],
     grid: &[f64],
 ) -> Result<PreparedCurve, CurveError> {
-    let fit = fit_rise(u, shear)?;
+    prepare_between(u, shear, normal, grid, None)
+}
+
+/// [`prepare`] with the rise window given as shear forces (see
+/// [`fit_rise_between`]).
+pub fn prepare_between(
+    u: &[f64],
+    shear: &[f64],
+    normal: &[f64],
+    grid: &[f64],
+    levels: Option<(f64, f64)>,
+) -> Result<PreparedCurve, CurveError> {
+    let fit = fit_rise_between(u, shear, levels)?;
     let aligned: Vec<f64> = u.iter().map(|v| v - fit.origin).collect();
     let jumps = stick_slip_jumps(&aligned, shear);
     let masked = grid

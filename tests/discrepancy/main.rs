@@ -5,42 +5,41 @@
 //! Coarse meshes (s = 0.75 mm, substrate elements up to 2 mm), the
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
 //!
-//! Status, 14 Dec 2026 (session 4): with the ~2x faster solver the null
-//! case's workflow did 86 of its 100 jobs in 22 min before it was stopped:
-//! its tau0 = 0.008 MPa candidate runs crawled (870 increments for one),
-//! because the shear strength stepped from 0 to tau0 at p = 0+. The law now
-//! ramps tau0 in over p < 1e-3 MPa (`contact::law::SHEAR_STRENGTH_RAMP`;
-//! the same coarse run: 575 increments in 60 s -> 6 increments in 1 s). The
-//! baseline's refinement had moved to mu 0.3875 / 0.41 (near the true 0.4).
-//! After that fix the null case PASSES: verdict none, mu = 0.387 +- 0.002
-//! (true 0.4, bound 0.03), gap 0.0223, 100 jobs, workflow 906 s, test 933 s
-//! (2 cores, partly shared with a compile) - too slow to join CI alone
-//! (the bound is 20 min for all three). The hidden tip contact case, rerun
-//! the same day: 288 s, FAILS with verdict none; its l_x = 1, H_c = 2.8 run
-//! (l_z 0.58, untouched by the hidden effect) misfits most (gap 0.235, own
-//! best mu at the lowest node 0.3). Hidden adhesion was not rerun.
+//! Status, 14 Dec 2026 (session 5), measured on 2 cores through the CLI
+//! (same arguments as these tests):
+//! - hidden tip contact: PASSES, 155 s: located at l_x = 1, H_c = 4.8
+//!   (l_z = 1), verdict tip_substrate_contact, gap 0.064 -> 0.024.
+//!   It failed until a solver fix the same day: with 0.2 mm increments the
+//!   coarse l_x = 1, H_c = 2.8 run at mu = 0.4 (the synthetic data) had
+//!   followed a spurious friction branch (F_n 26% low at u = 2 mm) that no
+//!   other mu node followed, so the baseline could not fit it (the driver
+//!   now cuts back increments that end with active-set changes pending;
+//!   solver test `increment_length_does_not_change_the_path`).
+//! - null: PASSES, 17 s synth + 338 s workflow, 88 jobs: verdict none,
+//!   mu = 0.3925 (true 0.4); the tau0 candidate looked better on the
+//!   interpolated nodes (Delta BIC 178, carried by l_x = 0.5) but its
+//!   confirmation runs did not shrink the gap (0.0256 vs 0.0226), so it is
+//!   not named. The l_x = 0.5 run keeps a misfit of 0.054 (own best mu
+//!   0.35) although the true model's run reproduces its data to the noise
+//!   (RMS 0.0066 N for 0.0073 N noise): interpolation over mu nodes whose
+//!   runs reach the snap at different u (3.15 mm at mu 0.3, 5 mm at 0.7)
+//!   is the suspect, not yet fixed.
+//! - hidden adhesion: FAILS two of its bounds, 45 s synth + 758 s workflow
+//!   (132 jobs; a test build shared the cores for part of it): verdict
+//!   adhesion, gap 0.0645 -> 0.0316 (halved: yes), mu 0.358 (within 0.05:
+//!   yes), W 1.34 J/m^2 for 1 (within 30%: no, +34%), and the premise
+//!   fails: the baseline's best mu per l_x is 0.503 / 0.512 / 0.521 at
+//!   l_x 1 / 0.75 / 0.5, a rise of 0.018, not the paper's 0.4 -> 0.6, so
+//!   W = 1 is too weak for the trend on these coarse runs.
 //!
-//! Earlier status (measured on the shared 2-core machine, load about 9): the null
-//! case takes 470 s for the workflow (42 jobs) plus 33 s for synth, and
-//! FAILS today: mu is recovered as 0.30, not 0.4 +- 0.03. The coarse SPP
-//! response is not smooth in mu at l_x = 1, H_c = 2.8: mu = 0.4 follows one
-//! branch (F_n = 0.081 -> 0.107 N from u = 1.05 to 1.25 mm) while mu = 0.3,
-//! 0.375, 0.45 and 0.5 follow another with a kink there (0.091 -> 0.128 N
-//! at mu = 0.45), so no interpolation over mu nodes reaches the data made
-//! at 0.4. The tau0 candidate cannot be evaluated: its run at l_x = 0.75,
-//! H_c = 2.8, mu = 0.7, tau0 = 0.004 MPa fails at u = 0.37 mm ("line
-//! search found no decrease from 1.283e-9 N", below the absolute force
-//! floor). The hidden tip-substrate contact case (15 s synth, 419 s and 46
-//! jobs for the workflow, load about 5) names `tip_substrate_contact`
-//! (gap 0.102 -> 0.077 confirmed) but FAILS the location check: the largest
-//! structural misfit is the l_x = 1, H_c = 2.8 run (the branch above), not
-//! the l_z = 1 run. The hidden-adhesion case (W = 1 J/m^2, u to 3 mm):
-//! synth 128 s; the workflow was stopped after 20 min with its baseline (24
-//! jobs) and adhesion nodes (48 jobs) done, because tau0 candidate runs
-//! crawl (l_x = 1, H_c = 1.8, mu = 0.5, tau0 = 0.004 MPa: 1443 increments
-//! to u = 0.77 mm). Hence ignored; run them with
-//! `cargo test --test discrepancy -- --ignored --nocapture`.
-
+//! The tip-contact case runs in CI; the other two stay ignored: with them
+//! CI would pass its 30 min. Run them with
+//! `cargo test --release --test discrepancy -- --ignored --nocapture`.
+//!
+//! Earlier status (session 4): the null case passed in 933 s (100 jobs);
+//! the hidden tip contact case failed (verdict none, misfit at l_x = 1,
+//! H_c = 2.8, see above).
+//!
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -96,7 +95,7 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "slow (about 130 coarse jobs), not yet run to the end: see the module docs"]
+#[ignore = "13 min (132 coarse jobs) and fails the W bound and its premise (14 Dec): see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -122,7 +121,6 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
 }
 
 #[test]
-#[ignore = "435 s on the shared machine, fails today (located at l_x = 1, H_c = 2.8): see the module docs"]
 fn hidden_tip_contact_is_located_at_lz_1_and_named() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -149,7 +147,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "passes since the shear-strength ramp, but takes 933 s (14 Dec): see the module docs"]
+#[ignore = "passes in 6 min (14 Dec), kept out of CI for its time: see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(

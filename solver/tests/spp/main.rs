@@ -131,7 +131,7 @@ fn spp_run_to_separation_shows_the_papers_features() {
     // mu CN although every point slips: CS/CN falls to 0.92 mu before the
     // first stick (0.89 mu at s = 0.5, where the increment length does not
     // change it). The paper reports CS/CN = mu up to A; this model matches
-    // that only until the rim touches. (Before 15 Dec 2026 this test passed
+    // that only until the rim touches. (Until 14 Dec 2026 this test passed
     // on a spurious branch with 0.2 mm increments on which all points
     // slipped along one direction: see increment_length_does_not_change_the_path.)
     // The first contact increment is skipped: its points have no friction
