@@ -54,6 +54,9 @@ pub struct Observed {
     /// Noise of the shear and normal force samples (N), from second
     /// differences of the raw samples.
     pub noise: [f64; 2],
+    /// Raw samples averaged into each grid point (h over the median sample
+    /// spacing, at least 1).
+    pub samples_per_point: f64,
     /// Driver travel a simulation of this run needs (mm): the aligned range
     /// plus a margin for the simulated curve's own origin, in steps of
     /// 0.1 mm so that repeated workflows ask for identical jobs.
@@ -110,7 +113,47 @@ pub fn observe(run: &MeasuredRun, h: f64, margin: f64) -> Result<Observed, Obser
         phase,
         peak_reached,
         noise: [noise_level(&run.shear), noise_level(&run.normal)],
+        samples_per_point: samples_per_point(&run.displacement, h),
     })
+}
+
+/// h over the median spacing of `u`, at least 1.
+fn samples_per_point(u: &[f64], h: f64) -> f64 {
+    let mut d: Vec<f64> = u.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    if d.is_empty() {
+        return 1.0;
+    }
+    d.sort_by(f64::total_cmp);
+    let spacing = d[d.len() / 2];
+    if spacing > 0.0 {
+        (h / spacing).max(1.0)
+    } else {
+        1.0
+    }
+}
+
+impl Observed {
+    /// The misfit that the measurement noise alone leaves on this run's
+    /// grid: at each unmasked grid point with data, the variance of a mean
+    /// of `samples_per_point` samples, shear and normal.
+    pub fn noise_misfit(&self) -> super::surface::Misfit {
+        let k = self.samples_per_point;
+        let var = [self.noise[0].powi(2) / k, self.noise[1].powi(2) / k];
+        let mut m = super::surface::Misfit::default();
+        for i in 0..self.grid.len() {
+            if self.curve.masked[i] {
+                continue;
+            }
+            for (v, var) in [self.curve.shear[i], self.curve.normal[i]].iter().zip(var) {
+                if let Some(f) = v {
+                    m.sse += var;
+                    m.norm += f * f;
+                    m.n += 1;
+                }
+            }
+        }
+        m
+    }
 }
 
 /// The phase of each grid point (module docs) and whether B is reached.

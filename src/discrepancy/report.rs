@@ -174,6 +174,9 @@ pub struct Report {
     pub gap_after: f64,
     /// Overall gap of the calibrated baseline surrogate.
     pub calibrated_gap: f64,
+    /// The gap the measurement noise alone leaves (the floor no model can
+    /// beat).
+    pub noise_gap: f64,
     /// Why a candidate with evidence on the nodes was not named (empty when
     /// none was dismissed).
     pub verdict_note: String,
@@ -196,8 +199,8 @@ pub fn markdown(r: &Report) -> String {
     let _ = writeln!(
         s,
         "**Verdict: {}.** Overall gap (RMS force residual over RMS force) {:.4} with the \
-         baseline, {:.4} with the final model.\n",
-        r.verdict, r.gap_before, r.gap_after
+         baseline, {:.4} with the final model; the measurement noise alone leaves {:.4}.\n",
+        r.verdict, r.gap_before, r.gap_after, r.noise_gap
     );
     if !r.verdict_note.is_empty() {
         let _ = writeln!(s, "{}\n", r.verdict_note);

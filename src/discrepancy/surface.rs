@@ -175,14 +175,6 @@ impl Misfit {
             f64::NAN
         }
     }
-
-    fn add(&mut self, measured: Option<f64>, predicted: Option<f64>) {
-        if let (Some(m), Some(p)) = (measured, predicted) {
-            self.sse += (m - p).powi(2);
-            self.norm += m * m;
-            self.n += 1;
-        }
-    }
 }
 
 impl std::ops::Add for Misfit {
@@ -196,21 +188,88 @@ impl std::ops::Add for Misfit {
     }
 }
 
+/// Per grid point, shear and normal: (residual measured - predicted,
+/// slope of the prediction), None where either is missing.
+type PointResiduals = Vec<[Option<(f64, f64)>; 2]>;
+
+/// Largest refinement of a run's displacement origin (mm) beyond the rise
+/// fit: about the rise fit's own uncertainty (2% noise: a few 0.01 mm).
+pub const MAX_ORIGIN_SHIFT: f64 = 0.1;
+
+/// The measured origin is uncertain by the noise of the rise fit, and a
+/// shift delta of the measured curve in u changes the residual by about
+/// -delta dF/du (F the prediction): at 0.15 N/mm a 0.03 mm error is 1 to 2%
+/// of the force, as much as the effects being looked for. So each run's
+/// residual is taken after the least-squares shift (one Gauss-Newton step,
+/// clamped to MAX_ORIGIN_SHIFT); returns the residual and slope per point
+/// (None where they do not exist) and the shift.
+fn shifted_residuals(
+    obs: &Observed,
+    shear: &[Option<f64>],
+    normal: &[Option<f64>],
+) -> (PointResiduals, f64) {
+    let n = obs.grid.len();
+    let h = if n > 1 {
+        obs.grid[1] - obs.grid[0]
+    } else {
+        1.0
+    };
+    let slope = |p: &[Option<f64>], i: usize| -> Option<f64> {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        Some((p[b]? - p[a]?) / (h * (b - a).max(1) as f64))
+    };
+    let points: PointResiduals = (0..n)
+        .map(|i| {
+            let one = |m: Option<f64>, p: &[Option<f64>]| -> Option<(f64, f64)> {
+                if obs.curve.masked[i] {
+                    return None;
+                }
+                Some((m? - p[i]?, slope(p, i)?))
+            };
+            [
+                one(obs.curve.shear[i], shear),
+                one(obs.curve.normal[i], normal),
+            ]
+        })
+        .collect();
+    let (mut rd, mut dd) = (0.0, 0.0);
+    for (r, d) in points.iter().flatten().flatten() {
+        rd += r * d;
+        dd += d * d;
+    }
+    // A measured curve shifted by +delta reads F(u + delta): residual
+    // r + delta d; the best delta makes it orthogonal to d.
+    let delta = if dd > 0.0 {
+        (-rd / dd).clamp(-MAX_ORIGIN_SHIFT, MAX_ORIGIN_SHIFT)
+    } else {
+        0.0
+    };
+    (points, delta)
+}
+
 /// Misfit of configuration `c` of `pred`, over the points where `keep`
-/// holds (and no jump is masked).
+/// holds (and no jump is masked), after the origin refinement of
+/// [`shifted_residuals`].
 pub fn misfit_where(
     obs: &Observed,
     shear: &[Option<f64>],
     normal: &[Option<f64>],
     keep: impl Fn(usize) -> bool,
 ) -> Misfit {
+    let (points, delta) = shifted_residuals(obs, shear, normal);
     let mut m = Misfit::default();
-    for i in 0..obs.grid.len() {
-        if obs.curve.masked[i] || !keep(i) {
+    for (i, pair) in points.iter().enumerate() {
+        if !keep(i) {
             continue;
         }
-        m.add(obs.curve.shear[i], shear[i]);
-        m.add(obs.curve.normal[i], normal[i]);
+        let measured = [obs.curve.shear[i], obs.curve.normal[i]];
+        for (p, f) in pair.iter().zip(measured) {
+            if let (Some((r, d)), Some(f)) = (p, f) {
+                m.sse += (r + delta * d).powi(2);
+                m.norm += f * f;
+                m.n += 1;
+            }
+        }
     }
     m
 }

@@ -10,8 +10,10 @@
 //!    them by BIC = n ln(SSE / n) + k ln n (k = 2 for the baseline: G and
 //!    mu; 3 for a candidate, a switch counted as a parameter). An effect is
 //!    named only with clear evidence: Delta BIC against the baseline above
-//!    `evidence_bic` AND a gap at least `min_gap_reduction` smaller; else
-//!    the verdict is `none`;
+//!    `evidence_bic` AND a gap at least `min_gap_reduction` smaller AND a
+//!    baseline gap above `noise_factor` times the gap the measurement
+//!    noise alone leaves (a baseline that fits to the noise needs no
+//!    effect); else the verdict is `none`;
 //! d. confirm: run the baseline and the named model at the fitted values
 //!    with the confirmation model (the user's mesh) and report the gaps
 //!    before and after, per configuration and overall.
@@ -59,6 +61,14 @@ pub struct Settings {
     pub evidence_bic: f64,
     /// Relative gap reduction needed for a verdict: 0.2.
     pub min_gap_reduction: f64,
+    /// No verdict while the baseline's gap is within this factor of the
+    /// gap the measurement noise alone leaves (`noise_gap`): 2. A baseline
+    /// that fits to the noise has nothing left for an effect to explain,
+    /// and with residuals correlated along each curve the BIC overstates
+    /// small improvements (measured on noise-only data: a tau0 of
+    /// 0.002 MPa took the gap from 0.0134 to 0.0102, Delta BIC 93, where
+    /// the noise alone leaves 0.0065).
+    pub noise_factor: f64,
 }
 
 impl Default for Settings {
@@ -74,6 +84,7 @@ impl Default for Settings {
             refine_tolerance: 0.1,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,
+            noise_factor: 2.0,
         }
     }
 }
@@ -351,9 +362,12 @@ pub fn run(
     let mut order: Vec<usize> = (0..candidates.len()).collect();
     order.sort_by(|&a, &b| candidates[b].delta_bic.total_cmp(&candidates[a].delta_bic));
     let ranking: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
+    let noise_gap = total(&obs.iter().map(Observed::noise_misfit).collect::<Vec<_>>()).gap();
+    let above_noise = base_gap > settings.noise_factor * noise_gap;
     let verdict = ranking.first().and_then(|c| {
         let clear = c.delta_bic > settings.evidence_bic
-            && c.gap <= (1.0 - settings.min_gap_reduction) * base_gap;
+            && c.gap <= (1.0 - settings.min_gap_reduction) * base_gap
+            && above_noise;
         clear.then_some(c.effect)
     });
     // (d) Confirmation runs at the fitted values.
@@ -380,6 +394,13 @@ pub fn run(
     // improvement seen only through the interpolation is not evidence.
     let mut verdict = verdict;
     let mut verdict_note = String::new();
+    if !above_noise {
+        verdict_note = format!(
+            "the baseline fits to the noise: its gap {base_gap:.4} is within {} times the \
+             {noise_gap:.4} that the measurement noise alone leaves, so no effect is named",
+            settings.noise_factor
+        );
+    }
     if let Some(e) = verdict {
         let (b, a) = (total(&before).gap(), total(&after).gap());
         if a > (1.0 - settings.min_gap_reduction) * b {
@@ -430,6 +451,7 @@ pub fn run(
         gap_before: total(&before).gap(),
         gap_after: total(&after).gap(),
         calibrated_gap: base_gap,
+        noise_gap,
         verdict_note,
         baseline_refinements: refinement_notes,
         locate,

@@ -6,9 +6,11 @@
 //!   peak shear force, before the peak; see [`fit_rise`]) and
 //!   the displacement is shifted by u0, so the fit passes through zero. k
 //!   (N/mm) is the small-u slope.
-//! - Resampling onto a common grid u = 0, h, 2h, ...: the mean of the
-//!   samples within h/2 of a grid point, or linear interpolation where
-//!   there are none; grid points outside the samples are absent.
+//! - Resampling onto a common grid u = 0, h, 2h, ...: the mean over the
+//!   window of h around each grid point, of the samples in it (a measured
+//!   curve) or of the piecewise-linear interpolant (a sparse simulated
+//!   curve, fewer than DENSE_BOX samples in the window); grid points
+//!   outside the samples are absent.
 //! - Masking stick-slip jumps near the peak: a drop of the shear force
 //!   between neighbouring samples larger than JUMP_NOISE times the noise
 //!   (estimated from second differences) and JUMP_PEAK of the peak, where
@@ -176,26 +178,45 @@ pub fn resample(x: &[f64], y: &[f64], grid: &[f64]) -> Vec<Option<f64>> {
     } else {
         f64::INFINITY
     };
+    let interpolate = |g: f64| {
+        let i = x.partition_point(|&v| v < g).clamp(1, x.len() - 1);
+        let f = if x[i] > x[i - 1] {
+            ((g - x[i - 1]) / (x[i] - x[i - 1])).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        y[i - 1] + f * (y[i] - y[i - 1])
+    };
     grid.iter()
         .map(|&g| {
             if x.is_empty() || g < x[0] || g > x[x.len() - 1] {
                 return None;
             }
-            let lo = x.partition_point(|&v| v < g - 0.5 * h);
-            let hi = x.partition_point(|&v| v <= g + 0.5 * h);
-            if hi > lo {
-                return Some(y[lo..hi].iter().sum::<f64>() / (hi - lo) as f64);
+            let (a, b) = (g - 0.5 * h, g + 0.5 * h);
+            let lo = x.partition_point(|&v| v < a);
+            let hi = x.partition_point(|&v| v <= b);
+            if hi - lo >= DENSE_BOX || x.len() == 1 {
+                return Some(y[lo..hi].iter().sum::<f64>() / (hi - lo).max(1) as f64);
             }
-            let i = x.partition_point(|&v| v < g).clamp(1, x.len() - 1);
-            let f = if x[i] > x[i - 1] {
-                (g - x[i - 1]) / (x[i] - x[i - 1])
-            } else {
-                0.0
-            };
-            Some(y[i - 1] + f * (y[i] - y[i - 1]))
+            // A sparse curve (a simulation's increments): the mean of its
+            // piecewise-linear interpolant over the same window, not the
+            // one or two samples in it (those sit up to h/2 from g: a bias
+            // of slope x h/2, 4% of the force on a 0.2 mm grid).
+            let (a, b) = (a.max(x[0]), b.min(x[x.len() - 1]));
+            let n = BOX_POINTS;
+            let sum: f64 = (0..n)
+                .map(|j| interpolate(a + (b - a) * (j as f64 + 0.5) / n as f64))
+                .sum();
+            Some(sum / n as f64)
         })
         .collect()
 }
+
+/// Samples within a grid point's window from which resampling takes their
+/// mean (a measured curve); fewer: the interpolant's mean.
+const DENSE_BOX: usize = 5;
+/// Midpoints at which a sparse curve's interpolant is averaged.
+const BOX_POINTS: usize = 20;
 
 /// Noise level of `y`: 1.4826 median |second difference| / sqrt(6) (for
 /// white noise of standard deviation s the second difference has 6 s^2).
@@ -333,20 +354,25 @@ mod tests {
         assert_eq!(fit_rise(&u, &vec![-1.0; u.len()]), Err(CurveError::NoRise));
     }
 
-    // Averaging in bins for dense data, interpolation for sparse data.
+    // Each grid point gets the mean over its window of width h: of the
+    // samples for dense data, of the piecewise-linear interpolant for sparse
+    // data (not the one sample that happens to fall in the window).
     #[test]
-    fn resampling_averages_or_interpolates() {
-        let x = [0.0, 0.1, 0.2, 1.0, 2.0];
-        let y = [1.0, 2.0, 3.0, 4.0, 6.0];
+    fn resampling_averages_samples_or_the_interpolant() {
+        // Dense: 21 samples of 2x + 1 on [0, 1]; window [0.25, 0.75] holds 11.
+        let x: Vec<f64> = (0..=20).map(|i| 0.05 * i as f64).collect();
+        let y: Vec<f64> = x.iter().map(|v| 2.0 * v + 1.0).collect();
+        let r = resample(&x, &y, &grid(0.5, 1.0));
+        assert!((r[1].unwrap() - 2.0).abs() < 1e-12, "{r:?}");
+        // Sparse: y = x on [0, 1], 1 + 3 (x - 1) on [1, 2]. At 1.0 the window
+        // [0.75, 1.25] averages 0.875 and 1.375: 1.125 (the sample alone
+        // would give 1.0); at 0 it is clipped to [0, 0.25]: 0.125; beyond
+        // the data: absent.
+        let (x, y) = ([0.0, 1.0, 2.0], [0.0, 1.0, 4.0]);
         let r = resample(&x, &y, &grid(0.5, 2.5));
-        // Bins of width 0.5: three samples at 0, none at 0.5 (0.3 / 0.8 of the
-        // way from 0.2 to 1.0), one at 1.0, none at 1.5, one at 2.0.
-        assert_eq!(r[0], Some(2.0));
-        assert!((r[1].unwrap() - 3.375).abs() < 1e-12);
-        assert_eq!(
-            (r[2], r[3], r[4], r[5]),
-            (Some(4.0), Some(5.0), Some(6.0), None)
-        );
+        assert!((r[2].unwrap() - 1.125).abs() < 1e-12, "{r:?}");
+        assert!((r[0].unwrap() - 0.125).abs() < 1e-12, "{r:?}");
+        assert_eq!(r[5], None);
     }
 
     // A 10% drop near the peak that recovers is masked; the snap (a drop that

@@ -6,31 +6,26 @@
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
 //!
 //! Status, 14 Dec 2026 (session 5), measured on 2 cores through the CLI
-//! (same arguments as these tests):
-//! - hidden tip contact: PASSES, 155 s: located at l_x = 1, H_c = 4.8
-//!   (l_z = 1), verdict tip_substrate_contact, gap 0.064 -> 0.024.
-//!   It failed until a solver fix the same day: with 0.2 mm increments the
-//!   coarse l_x = 1, H_c = 2.8 run at mu = 0.4 (the synthetic data) had
-//!   followed a spurious friction branch (F_n 26% low at u = 2 mm) that no
-//!   other mu node followed, so the baseline could not fit it (the driver
-//!   now cuts back increments that end with active-set changes pending;
-//!   solver test `increment_length_does_not_change_the_path`).
-//! - null: PASSES, 17 s synth + 338 s workflow, 88 jobs: verdict none,
-//!   mu = 0.3925 (true 0.4); the tau0 candidate looked better on the
-//!   interpolated nodes (Delta BIC 178, carried by l_x = 0.5) but its
-//!   confirmation runs did not shrink the gap (0.0256 vs 0.0226), so it is
-//!   not named. The l_x = 0.5 run keeps a misfit of 0.054 (own best mu
-//!   0.35) although the true model's run reproduces its data to the noise
-//!   (RMS 0.0066 N for 0.0073 N noise): interpolation over mu nodes whose
-//!   runs reach the snap at different u (3.15 mm at mu 0.3, 5 mm at 0.7)
-//!   is the suspect, not yet fixed.
-//! - hidden adhesion: FAILS two of its bounds, 45 s synth + 758 s workflow
-//!   (132 jobs; a test build shared the cores for part of it): verdict
-//!   adhesion, gap 0.0645 -> 0.0316 (halved: yes), mu 0.358 (within 0.05:
-//!   yes), W 1.34 J/m^2 for 1 (within 30%: no, +34%), and the premise
-//!   fails: the baseline's best mu per l_x is 0.503 / 0.512 / 0.521 at
-//!   l_x 1 / 0.75 / 0.5, a rise of 0.018, not the paper's 0.4 -> 0.6, so
-//!   W = 1 is too weak for the trend on these coarse runs.
+//! (same arguments as these tests), after three fixes the same day: the
+//! driver's pending-change limit (a spurious friction branch at mu = 0.4
+//! on the coarse mesh; solver test `increment_length_does_not_change_the_path`),
+//! resampling of sparse simulated curves by the mean of their interpolant
+//! (taking the one increment inside a grid window biased them by up to
+//! slope x h/2, 4% of the force), and a least-squares refinement of each
+//! run's origin within 0.1 mm (the rise fit's noise):
+//! - hidden tip contact: PASSES: located at l_x = 1, H_c = 4.8 (l_z = 1),
+//!   verdict tip_substrate_contact, gap 0.058 -> 0.0088 (the noise alone
+//!   leaves 0.0077), mu 0.4027; 143 s on a quiet machine before the last
+//!   two fixes (292 s beside a test build after them). Runs in CI.
+//! - null: PASSES: verdict none (the baseline's gap 0.0120 is within twice
+//!   the noise floor 0.0065), mu = 0.4024 +- 0.002 (true 0.4); 17 s synth +
+//!   414 s workflow, 104 jobs.
+//! - hidden adhesion: FAILS two bounds: verdict adhesion, gap 0.0611 ->
+//!   0.0254 (halved: yes), mu 0.361 (within 0.05: yes), but W 1.48 J/m^2
+//!   for 1 (+48%, at the edge of the W nodes 0 / 0.75 / 1.5), and the
+//!   premise is borderline: best mu 0.470 / 0.492 / 0.518 at l_x 1 / 0.75 /
+//!   0.5, a rise of 0.048 (the test wants > 0.05). 45 s synth + 829 s
+//!   workflow, 132 jobs (beside a test build for part of it).
 //!
 //! The tip-contact case runs in CI; the other two stay ignored: with them
 //! CI would pass its 30 min. Run them with
@@ -95,7 +90,7 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "13 min (132 coarse jobs) and fails the W bound and its premise (14 Dec): see the module docs"]
+#[ignore = "14 min (132 coarse jobs); fails the W bound (+48%) and, narrowly, its premise (14 Dec): see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -147,7 +142,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "passes in 6 min (14 Dec), kept out of CI for its time: see the module docs"]
+#[ignore = "passes in 7 min (14 Dec), kept out of CI for its time: see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
