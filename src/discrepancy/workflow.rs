@@ -56,6 +56,12 @@ pub struct Settings {
     /// within `refine_tolerance` (0.1, relative).
     pub refinements: usize,
     pub refine_tolerance: f64,
+    /// Candidate grids use the mu nodes at least this far apart (0.05):
+    /// the baseline's refinement can put a node next to another (0.5 and
+    /// 0.505 measured on the adhesion data), and a local quadratic through
+    /// two nearly coincident nodes turns their small differences into
+    /// large swings between them.
+    pub candidate_node_spacing: f64,
     /// Delta BIC needed for a verdict: 10 ("very strong" on Kass and
     /// Raftery's scale).
     pub evidence_bic: f64,
@@ -82,6 +88,7 @@ impl Default for Settings {
             tip_lz: 0.9,
             refinements: 3,
             refine_tolerance: 0.1,
+            candidate_node_spacing: 0.05,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,
             noise_factor: 2.0,
@@ -252,8 +259,26 @@ pub fn run(
         .map(|c| baseline.predict(own_mu[c].0, 0.0).swap_remove(c))
         .collect();
     let locate = locate(obs, &base_pred, &base.per_config, &own_mu, &own_pred);
-    // (c) Candidates: all their runs in one batch.
+    // (c) Candidates: all their runs in one batch, on the mu nodes kept
+    // `candidate_node_spacing` apart (the originals first, then the
+    // refinements in the order they were made).
     calibration.progress(0.35, "candidates: simulating their nodes");
+    let mut kept: Vec<f64> = Vec::new();
+    let by_age = settings.mu_nodes.iter().chain(&mu_nodes);
+    for &mu in by_age {
+        if kept
+            .iter()
+            .all(|k| (k - mu).abs() >= settings.candidate_node_spacing)
+        {
+            kept.push(mu);
+        }
+    }
+    let pick: Vec<usize> = (0..mu_nodes.len())
+        .filter(|&i| kept.iter().any(|k| (k - mu_nodes[i]).abs() < 1e-12))
+        .collect();
+    let cand_mu: Vec<f64> = pick.iter().map(|&i| mu_nodes[i]).collect();
+    let cand_nodes: Vec<Node> = pick.iter().map(|&i| base_nodes[i].clone()).collect();
+    let cand_sims: Vec<Vec<SimCurve>> = pick.iter().map(|&i| base_sims[i].clone()).collect();
     let mut batches: Vec<(Effect, Vec<f64>, Vec<Request>)> = Vec::new();
     for effect in Effect::ALL {
         let values: Vec<f64> = match effect {
@@ -263,11 +288,7 @@ pub fn run(
         };
         let points: Vec<ModelPoint> = values
             .iter()
-            .flat_map(|&v| {
-                mu_nodes
-                    .iter()
-                    .map(move |&mu| at(mu, g_ref).with(effect, v))
-            })
+            .flat_map(|&v| cand_mu.iter().map(move |&mu| at(mu, g_ref).with(effect, v)))
             .collect();
         let only =
             |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
@@ -302,8 +323,8 @@ pub fn run(
             continue;
         }
         // Node grid mu x [0, values...]; the 0 column is the baseline's.
-        let mut grid: Vec<Vec<Node>> = base_nodes.iter().map(|n| vec![n.clone()]).collect();
-        let per_point = reqs.len() / (values.len() * mu_nodes.len());
+        let mut grid: Vec<Vec<Node>> = cand_nodes.iter().map(|n| vec![n.clone()]).collect();
+        let per_point = reqs.len() / (values.len() * cand_mu.len());
         for _ in values {
             for (i, row) in grid.iter_mut().enumerate() {
                 let chunk: Vec<SimCurve> = curves.drain(..per_point).collect();
@@ -317,7 +338,7 @@ pub fn run(
                             if o.config.lz() > settings.tip_lz {
                                 it.next().expect("one run per tip configuration")
                             } else {
-                                base_sims[i][c].clone()
+                                cand_sims[i][c].clone()
                             }
                         })
                         .collect()
@@ -339,7 +360,7 @@ pub fn run(
             (p, 3)
         };
         let surface = Surface {
-            mu: mu_nodes.clone(),
+            mu: cand_mu.clone(),
             p: p_nodes,
             nodes: grid,
         };

@@ -9,7 +9,7 @@
 //! (same arguments as these tests), after three fixes the same day: the
 //! driver's pending-change limit (a spurious friction branch at mu = 0.4
 //! on the coarse mesh; solver test `increment_length_does_not_change_the_path`),
-//! resampling of sparse simulated curves by the mean of their interpolant
+//! candidate grids on mu nodes at least 0.05 apart, resampling of sparse simulated curves by the mean of their interpolant
 //! (taking the one increment inside a grid window biased them by up to
 //! slope x h/2, 4% of the force), and a least-squares refinement of each
 //! run's origin within 0.1 mm (the rise fit's noise):
@@ -19,13 +19,13 @@
 //!   two fixes (292 s beside a test build after them). Runs in CI.
 //! - null: PASSES: verdict none (the baseline's gap 0.0120 is within twice
 //!   the noise floor 0.0065), mu = 0.4024 +- 0.002 (true 0.4); 17 s synth +
-//!   414 s workflow, 104 jobs.
-//! - hidden adhesion: FAILS two bounds: verdict adhesion, gap 0.0611 ->
-//!   0.0254 (halved: yes), mu 0.361 (within 0.05: yes), but W 1.48 J/m^2
-//!   for 1 (+48%, at the edge of the W nodes 0 / 0.75 / 1.5), and the
-//!   premise is borderline: best mu 0.470 / 0.492 / 0.518 at l_x 1 / 0.75 /
-//!   0.5, a rise of 0.048 (the test wants > 0.05). 45 s synth + 829 s
-//!   workflow, 132 jobs (beside a test build for part of it).
+//!   338 s workflow, 88 jobs.
+//! - hidden adhesion: FAILS its premise: verdict adhesion, gap 0.0611 ->
+//!   0.0254 (halved: yes), mu 0.372 (within 0.05: yes), W 1.296 J/m^2 for
+//!   1 (within 30%: yes, barely), but the baseline's best mu is 0.470 /
+//!   0.492 / 0.518 at l_x 1 / 0.75 / 0.5, a rise of 0.048 where the test
+//!   wants > 0.05: W = 1 is too weak for the paper's trend on these coarse
+//!   runs. 45 s synth + 509 s workflow, 108 jobs.
 //!
 //! The tip-contact case runs in CI; the other two stay ignored: with them
 //! CI would pass its 30 min. Run them with
@@ -90,7 +90,7 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "14 min (132 coarse jobs); fails the W bound (+48%) and, narrowly, its premise (14 Dec): see the module docs"]
+#[ignore = "9 min (108 coarse jobs); fails, narrowly, its premise (14 Dec): see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -142,7 +142,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "passes in 7 min (14 Dec), kept out of CI for its time: see the module docs"]
+#[ignore = "passes in 6 min (14 Dec), kept out of CI for its time: see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
