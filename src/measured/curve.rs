@@ -139,13 +139,7 @@ pub fn fit_rise_between(
     let points: Vec<(f64, f64)> = (0..CONTINUOUS_POINTS)
         .map(|j| {
             let x = u_low + (u_high - u_low) * j as f64 / (CONTINUOUS_POINTS - 1) as f64;
-            let i = u.partition_point(|&v| v < x).clamp(1, u.len() - 1);
-            let f = if u[i] > u[i - 1] {
-                ((x - u[i - 1]) / (u[i] - u[i - 1])).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            (x, smooth[i - 1] + f * (smooth[i] - smooth[i - 1]))
+            (x, interpolate(u, &smooth, x))
         })
         .collect();
     let (slope, origin) = line(&points).ok_or(CurveError::ShortRise(idx.len()))?;
@@ -155,6 +149,19 @@ pub fn fit_rise_between(
         samples: idx.len(),
         levels: (low, high),
     })
+}
+
+/// The piecewise-linear curve through (x, y) (x non-decreasing, at least
+/// two points) at `at`, held at the end values outside; at a repeated x the
+/// first of its samples.
+fn interpolate(x: &[f64], y: &[f64], at: f64) -> f64 {
+    let i = x.partition_point(|&v| v < at).clamp(1, x.len() - 1);
+    let f = if x[i] > x[i - 1] {
+        ((at - x[i - 1]) / (x[i] - x[i - 1])).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    y[i - 1] + f * (y[i] - y[i - 1])
 }
 
 /// Least-squares line through `points`: (slope, zero crossing); None
@@ -178,15 +185,6 @@ pub fn resample(x: &[f64], y: &[f64], grid: &[f64]) -> Vec<Option<f64>> {
     } else {
         f64::INFINITY
     };
-    let interpolate = |g: f64| {
-        let i = x.partition_point(|&v| v < g).clamp(1, x.len() - 1);
-        let f = if x[i] > x[i - 1] {
-            ((g - x[i - 1]) / (x[i] - x[i - 1])).clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
-        y[i - 1] + f * (y[i] - y[i - 1])
-    };
     grid.iter()
         .map(|&g| {
             if x.is_empty() || g < x[0] || g > x[x.len() - 1] {
@@ -205,7 +203,7 @@ pub fn resample(x: &[f64], y: &[f64], grid: &[f64]) -> Vec<Option<f64>> {
             let (a, b) = (a.max(x[0]), b.min(x[x.len() - 1]));
             let n = BOX_POINTS;
             let sum: f64 = (0..n)
-                .map(|j| interpolate(a + (b - a) * (j as f64 + 0.5) / n as f64))
+                .map(|j| interpolate(x, y, a + (b - a) * (j as f64 + 0.5) / n as f64))
                 .sum();
             Some(sum / n as f64)
         })
