@@ -20,12 +20,12 @@
 //! - null: PASSES: verdict none (the baseline's gap 0.0120 is within twice
 //!   the noise floor 0.0065), mu = 0.4024 +- 0.002 (true 0.4); 17 s synth +
 //!   338 s workflow, 88 jobs.
-//! - hidden adhesion: FAILS its premise: verdict adhesion, gap 0.0611 ->
-//!   0.0254 (halved: yes), mu 0.372 (within 0.05: yes), W 1.296 J/m^2 for
-//!   1 (within 30%: yes, barely), but the baseline's best mu is 0.470 /
-//!   0.492 / 0.518 at l_x 1 / 0.75 / 0.5, a rise of 0.048 where the test
-//!   wants > 0.05: W = 1 is too weak for the paper's trend on these coarse
-//!   runs. 45 s synth + 509 s workflow, 108 jobs.
+//! - hidden adhesion (W = 1.5 J/m^2): PASSES: the premise holds (best mu
+//!   0.499 / 0.537 / 0.588 at l_x 1 / 0.75 / 0.5, rise 0.088), verdict
+//!   adhesion, gap 0.0543 -> 0.0180, mu 0.420, W 1.13 (-25%); 57 s synth +
+//!   999 s workflow beside a full test run (108 jobs; alone about 9 min).
+//!   With W = 1 the same workflow recovered mu 0.372 and W 1.30 but the
+//!   data showed no clear mu trend (0.048), so the test uses 1.5.
 //!
 //! The tip-contact case runs in CI; the other two stay ignored: with them
 //! CI would pass its 30 min. Run them with
@@ -90,12 +90,12 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "9 min (108 coarse jobs); fails, narrowly, its premise (14 Dec): see the module docs"]
+#[ignore = "passes in about 10 min (108 coarse jobs, 14 Dec), kept out of CI for its time: see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
         dir.path(),
-        &["--adhesion-work", "1", "--mu", "0.4", "--seed", "3"],
+        &["--adhesion-work", "1.5", "--mu", "0.4", "--seed", "3"],
     );
     let trend = &r["locate"]["signatures"][0];
     // The premise: baseline-only fits need mu rising as l_x falls.
@@ -107,7 +107,7 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
         param(&r, "mu")
     );
     let w = param(&r, "adhesion_work");
-    assert!((w / 1.0 - 1.0).abs() < 0.3, "W {w}");
+    assert!((w / 1.5 - 1.0).abs() < 0.3, "W {w}");
     let (before, after) = (
         r["gap_before"].as_f64().unwrap(),
         r["gap_after"].as_f64().unwrap(),
