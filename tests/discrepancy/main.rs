@@ -23,7 +23,7 @@
 //! - hidden adhesion (W = 1.5 J/m^2): PASSES: the premise holds (best mu
 //!   0.499 / 0.537 / 0.588 at l_x 1 / 0.75 / 0.5, rise 0.088), verdict
 //!   adhesion, gap 0.0543 -> 0.0180, mu 0.420, W 1.13 (-25%); 57 s synth +
-//!   999 s workflow beside a full test run (108 jobs; alone about 9 min).
+//!   513 s workflow alone (108 jobs; 999 s beside a full test run).
 //!   With W = 1 the same workflow recovered mu 0.372 and W 1.30 but the
 //!   data showed no clear mu trend (0.048), so the test uses 1.5.
 //!
@@ -90,7 +90,7 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "passes in about 10 min (108 coarse jobs, 14 Dec), kept out of CI for its time: see the module docs"]
+#[ignore = "passes in 9.5 min (108 coarse jobs, 14 Dec), kept out of CI for its time: see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
