@@ -55,12 +55,24 @@ pub struct JobParams {
 pub const SNAP_KINETIC_ENERGY: f64 = 1e-6;
 /// The snap has begun once the shear force is below this fraction of its
 /// peak in a dynamic increment (about 8 increments into the snap at
-/// l_x = 0.5, H_c = 2.8: measured).
+/// l_x = 0.5, H_c = 2.8: measured). Not closer to 1: dynamic events with
+/// the force a little below its running peak also occur mid-curve
+/// (measured: l_x = 0.75, H_c = 2.8, mu = 0.4, W = 1.5 J/m^2 at
+/// u = 1.50 mm, F_s at 0.998 of its peak, after which the force rises on).
 pub const SNAP_DROP: f64 = 0.95;
 /// ... of a peak above this multiple of G R^2 (adhesive jump-in at first
 /// contact is dynamic too, at forces near zero: measured, W = 1 J/m^2,
 /// l_x = 0.5).
 pub const SNAP_MIN_PEAK: f64 = 0.02;
+
+/// Whether the snap has begun at an increment (see `JobParams::stop_at_snap`):
+/// kinetic energy (N mm), shear force and its peak so far (N), force scale
+/// G R^2 (N).
+pub fn snap_begun(kinetic_energy: f64, shear: f64, peak_shear: f64, force_scale: f64) -> bool {
+    kinetic_energy > SNAP_KINETIC_ENERGY
+        && peak_shear > SNAP_MIN_PEAK * force_scale
+        && shear < SNAP_DROP * peak_shear
+}
 
 impl Default for JobParams {
     fn default() -> Self {
@@ -175,6 +187,19 @@ impl JobParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // The snap has begun in a dynamic increment whose shear force has
+    // fallen 5% below a real peak: not while quasi-static, not in a dynamic
+    // event near the peak (mid-curve events), not in an adhesive jump-in
+    // at first contact (forces near zero). G R^2 = 1.4625 N.
+    #[test]
+    fn snap_begins_in_a_dynamic_increment_well_below_the_peak() {
+        let scale = 0.65 * 1.5 * 1.5;
+        assert!(!snap_begun(2.3e-7, 0.37, 0.4004, scale));
+        assert!(snap_begun(3.2e-3, 0.37, 0.4004, scale));
+        assert!(!snap_begun(3.5e-6, 0.2288, 0.2292, scale));
+        assert!(!snap_begun(2.7e-4, -4e-4, 8e-7, scale));
+    }
 
     #[test]
     fn defaults_are_valid_and_bad_fields_are_named_with_their_range() {

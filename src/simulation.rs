@@ -3,7 +3,7 @@
 //! name and renamed when complete). Shared by `spp simulate` and the
 //! service's workers.
 
-use crate::params::{JobParams, SNAP_DROP, SNAP_KINETIC_ENERGY, SNAP_MIN_PEAK};
+use crate::params::{snap_begun, JobParams};
 use crate::results::writer::ResultWriter;
 use anyhow::Context;
 use spp_solver::nonlinear::{Control, IncrementReport};
@@ -53,9 +53,12 @@ pub fn run_simulation(
             }
         }
         peak_shear = peak_shear.max(rec.shear_force());
-        let snapping = rec.kinetic_energy > SNAP_KINETIC_ENERGY
-            && peak_shear > SNAP_MIN_PEAK * force_scale
-            && rec.shear_force() < SNAP_DROP * peak_shear;
+        let snapping = snap_begun(
+            rec.kinetic_energy,
+            rec.shear_force(),
+            peak_shear,
+            force_scale,
+        );
         match on_increment(rec, report) {
             // At u_max the run is complete: finish rather than let the driver
             // try a last step of the round-off left in the load factor

@@ -43,8 +43,12 @@ pub struct Candidate {
     pub gap_per_configuration: Vec<f64>,
     pub aic: f64,
     pub bic: f64,
-    /// BIC of the baseline minus this candidate's (> 0: better).
+    /// BIC of the baseline minus this candidate's (> 0: better), both over
+    /// the points both predict.
     pub delta_bic: f64,
+    /// This candidate's gap over the baseline's, both over the points both
+    /// predict (< 1: better).
+    pub gap_ratio: f64,
     /// The optimum lies on the edge of the searched parameter box.
     pub at_edge: bool,
     pub note: String,
@@ -60,6 +64,7 @@ impl Candidate {
         aic: f64,
         bic: f64,
         delta_bic: f64,
+        gap_ratio: f64,
         at_edge: bool,
     ) -> Candidate {
         Candidate {
@@ -71,6 +76,7 @@ impl Candidate {
             aic,
             bic,
             delta_bic,
+            gap_ratio,
             at_edge,
             note: if at_edge {
                 "the optimum lies on the edge of the searched parameter range".into()
@@ -90,6 +96,7 @@ impl Candidate {
             aic: f64::NAN,
             bic: f64::NAN,
             delta_bic: f64::NEG_INFINITY,
+            gap_ratio: f64::NAN,
             at_edge: false,
             note,
         }
@@ -266,8 +273,9 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\n## Candidates\n\n| rank | effect | gap | Delta BIC | parameters | note |\n\
-         |---|---|---|---|---|---|"
+        "\n## Candidates\n\nDelta BIC and the gap ratio compare each candidate with the baseline \
+         on the points both predict.\n\n| rank | effect | gap | gap / baseline's | Delta BIC | \
+         parameters | note |\n|---|---|---|---|---|---|---|"
     );
     for (i, c) in r.ranking.iter().enumerate() {
         let params: Vec<String> = c
@@ -277,10 +285,11 @@ pub fn markdown(r: &Report) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {:.4} | {:.1} | {} | {} |",
+            "| {} | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
             i + 1,
             c.effect.name(),
             c.gap,
+            c.gap_ratio,
             c.delta_bic,
             params.join(", "),
             c.note

@@ -282,6 +282,26 @@ pub fn misfits(obs: &[Observed], pred: &[Curves]) -> Vec<Misfit> {
         .collect()
 }
 
+/// Total misfits of two predictions over the points both of them predict.
+/// Surfaces cover different points (a prediction exists only where every
+/// node of its surface has one, and runs end at their own snap), and an
+/// information criterion compares models on the same data only: with
+/// n ln(SSE / n) of order -14 per point, 50 points fewer would cost a
+/// model about 700 in BIC however well it fits.
+pub fn common_misfits(obs: &[Observed], a: &Prediction, b: &Prediction) -> (Misfit, Misfit) {
+    let both = |x: &[Option<f64>], y: &[Option<f64>]| -> Vec<Option<f64>> {
+        x.iter().zip(y).map(|(x, y)| y.and(*x)).collect::<Vec<_>>()
+    };
+    let (mut ma, mut mb) = (Misfit::default(), Misfit::default());
+    for (o, ((sa, na), (sb, nb))) in obs.iter().zip(a.iter().zip(b)) {
+        let (sa2, na2) = (both(sa, sb), both(na, nb));
+        let (sb2, nb2) = (both(sb, sa), both(nb, na));
+        ma = ma + misfit_where(o, &sa2, &na2, |_| true);
+        mb = mb + misfit_where(o, &sb2, &nb2, |_| true);
+    }
+    (ma, mb)
+}
+
 /// Per configuration and phase: RMS residual in the phase over the RMS
 /// measured force of the whole configuration (None for an empty phase).
 pub fn phase_residuals(obs: &[Observed], pred: &Prediction) -> Vec<[Option<f64>; 4]> {

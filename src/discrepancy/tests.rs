@@ -150,3 +150,37 @@ fn surrogate_hidden_tip_contact_is_located_at_lz_1() {
     );
     assert_eq!(r.verdict, "tip_substrate_contact");
 }
+
+// Two predictions covering different points are compared on the points
+// both predict: the same count for both, fewer than either alone.
+#[test]
+fn common_misfits_count_the_same_points() {
+    use super::surface::{common_misfits, misfits, Prediction};
+    let spec = SynthSpec {
+        configurations: vec![(1.0, 2.8)],
+        point: ModelPoint::baseline(0.4, 0.65),
+        u_max: 3.0,
+        noise: 0.02,
+        seed: 5,
+        origin_range: (0.5, 1.0),
+        sample_step: 0.01,
+        pillar_height: 4.8,
+    };
+    let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
+    let obs = vec![observe(&runs[0], 0.2, 0.6).unwrap()];
+    let o = &obs[0];
+    let exact = |v: &Vec<Option<f64>>| v.iter().map(|x| x.map(|f| f + 0.001)).collect::<Vec<_>>();
+    let a: Prediction = vec![(exact(&o.curve.shear), exact(&o.curve.normal))];
+    let mut b = a.clone();
+    let n_grid = o.grid.len();
+    for i in n_grid / 2..n_grid {
+        b[0].0[i] = None;
+        b[0].1[i] = None;
+    }
+    let (ma, mb) = common_misfits(&obs, &a, &b);
+    let (fa, fb) = (misfits(&obs, &a)[0], misfits(&obs, &b)[0]);
+    assert_eq!(ma.n, mb.n);
+    assert_eq!(ma.n, fb.n);
+    assert!(fa.n > fb.n);
+    assert!((ma.sse - mb.sse).abs() <= 1e-12 * ma.sse.max(1e-30));
+}

@@ -14,6 +14,13 @@
 //!    baseline gap above `noise_factor` times the gap the measurement
 //!    noise alone leaves (a baseline that fits to the noise needs no
 //!    effect); else the verdict is `none`;
+//!    The candidates are fitted in two rounds, to spend simulations where
+//!    the evidence is: a screen of every candidate on its largest
+//!    parameter node only (the surface is linear in the parameter between
+//!    0 and that node; each candidate's note says on which nodes it was
+//!    fitted), then the best screened candidate, if its evidence is
+//!    already clear, on all its nodes (quadratic in the parameter), refitted.
+//!    A baseline that fits to the noise therefore costs only the screen;
 //! d. confirm: run the baseline and the named model at the fitted values
 //!    with the confirmation model (the user's mesh) and report the gaps
 //!    before and after, per configuration and overall.
@@ -28,7 +35,7 @@ use super::observed::{Observed, Phase};
 use super::report::{
     Candidate, ConfigReport, Locate, ParameterValue, Report, Signature, SignatureKind,
 };
-use super::surface::{misfits, phase_residuals, Misfit, Node, Prediction, Surface};
+use super::surface::{common_misfits, misfits, phase_residuals, Misfit, Node, Prediction, Surface};
 use crate::measured::curve::prepare_between;
 use std::collections::BTreeMap;
 
@@ -56,6 +63,11 @@ pub struct Settings {
     /// within `refine_tolerance` (0.1, relative).
     pub refinements: usize,
     pub refine_tolerance: f64,
+    /// ... and while the optimum lies at least this far from every node
+    /// (0.01): a refinement closer to a node moves mu by less than that
+    /// (measured on the null data: 0.4025, then 0.4050, four runs for
+    /// 0.0025 in mu).
+    pub refine_spacing: f64,
     /// Candidate grids use the mu nodes at least this far apart (0.05):
     /// the baseline's refinement can put a node next to another (0.5 and
     /// 0.505 measured on the adhesion data), and a local quadratic through
@@ -88,6 +100,7 @@ impl Default for Settings {
             tip_lz: 0.9,
             refinements: 3,
             refine_tolerance: 0.1,
+            refine_spacing: 0.01,
             candidate_node_spacing: 0.05,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,
@@ -215,7 +228,10 @@ pub fn run(
     let mut refinement_notes = Vec::new();
     for _ in 0..settings.refinements {
         let mu = (base.mu / 0.0025).round() * 0.0025;
-        if mu_nodes.iter().any(|m| (m - mu).abs() < 1e-9) {
+        if mu_nodes
+            .iter()
+            .any(|m| (m - mu).abs() < settings.refine_spacing - 1e-9)
+        {
             break;
         }
         calibration.progress(0.15, &format!("baseline: refining at mu = {mu:.4}"));
@@ -259,61 +275,48 @@ pub fn run(
         .map(|c| baseline.predict(own_mu[c].0, 0.0).swap_remove(c))
         .collect();
     let locate = locate(obs, &base_pred, &base.per_config, &own_mu, &own_pred);
-    // (c) Candidates: all their runs in one batch, on the mu nodes kept
-    // `candidate_node_spacing` apart (the originals first, then the
-    // refinements in the order they were made).
-    calibration.progress(0.35, "candidates: simulating their nodes");
-    let mut kept: Vec<f64> = Vec::new();
-    let by_age = settings.mu_nodes.iter().chain(&mu_nodes);
-    for &mu in by_age {
-        if kept
-            .iter()
-            .all(|k| (k - mu).abs() >= settings.candidate_node_spacing)
-        {
-            kept.push(mu);
-        }
-    }
-    let pick: Vec<usize> = (0..mu_nodes.len())
-        .filter(|&i| kept.iter().any(|k| (k - mu_nodes[i]).abs() < 1e-12))
+    // (c) Candidates, in two rounds. Screen: every candidate on its
+    // screening values only (module docs), all runs in one batch. Complete:
+    // the best screened candidate, if its evidence is already clear, gets
+    // its remaining values and is refitted. Both rounds use the mu nodes of
+    // `candidate_mu_indices`.
+    calibration.progress(0.35, "candidates: screening");
+    let cand = CandidateGrid::new(settings, &mu_nodes, &base_nodes, &base_sims);
+    let base_gap = base.misfit.gap();
+    let noise_gap = total(&obs.iter().map(Observed::noise_misfit).collect::<Vec<_>>()).gap();
+    let above_noise = base_gap > settings.noise_factor * noise_gap;
+    let clear = |c: &Candidate| {
+        c.delta_bic > settings.evidence_bic
+            && c.gap_ratio <= 1.0 - settings.min_gap_reduction
+            && above_noise
+    };
+    let mut runs: Vec<CandidateRuns> = Effect::ALL
+        .iter()
+        .map(|&e| CandidateRuns {
+            effect: e,
+            values: Vec::new(),
+            columns: Vec::new(),
+        })
         .collect();
-    let cand_mu: Vec<f64> = pick.iter().map(|&i| mu_nodes[i]).collect();
-    let cand_nodes: Vec<Node> = pick.iter().map(|&i| base_nodes[i].clone()).collect();
-    let cand_sims: Vec<Vec<SimCurve>> = pick.iter().map(|&i| base_sims[i].clone()).collect();
-    let mut batches: Vec<(Effect, Vec<f64>, Vec<Request>)> = Vec::new();
-    for effect in Effect::ALL {
-        let values: Vec<f64> = match effect {
-            Effect::Adhesion => settings.adhesion_nodes[1..].to_vec(),
-            Effect::InterfacialShearStrength => settings.shear_strength_nodes[1..].to_vec(),
-            Effect::TipSubstrateContact => vec![1.0],
-        };
-        let points: Vec<ModelPoint> = values
-            .iter()
-            .flat_map(|&v| cand_mu.iter().map(move |&mu| at(mu, g_ref).with(effect, v)))
-            .collect();
-        let only =
-            |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
-        batches.push((effect, values, requests(obs, &points, only)));
-    }
-    let lists: Vec<Vec<Request>> = batches.iter().map(|b| b.2.clone()).collect();
+    let screen: Vec<Vec<f64>> = Effect::ALL
+        .iter()
+        .map(|&e| settings.candidate_values(e, true))
+        .collect();
+    let lists: Vec<Vec<Request>> = runs
+        .iter()
+        .zip(&screen)
+        .map(|(r, v)| cand.requests(obs, settings, r.effect, v))
+        .collect();
     let outcomes = calibration.evaluate_many(&lists);
-    let base_misfit = base.misfit;
-    let base_bic = bic(&base_misfit, 2);
     let mut candidates = Vec::new();
     let mut fitted: BTreeMap<Effect, (Fit, Surface)> = BTreeMap::new();
-    for ((effect, values, reqs), outcome) in batches.iter().zip(outcomes) {
-        let mut curves = match outcome {
-            Ok(c) => c,
-            Err(e) => {
-                candidates.push(Candidate::not_applicable(
-                    *effect,
-                    format!("not evaluated: its simulations failed: {e:#}"),
-                ));
-                continue;
-            }
-        };
+    for ((r, values), (reqs, outcome)) in
+        runs.iter_mut().zip(&screen).zip(lists.iter().zip(outcomes))
+    {
+        let effect = r.effect;
         if reqs.is_empty() {
             candidates.push(Candidate::not_applicable(
-                *effect,
+                effect,
                 format!(
                     "no configuration has l_z above {}: the tips cannot reach the opposite \
                      substrate, and the switch changes nothing there (verified)",
@@ -322,75 +325,60 @@ pub fn run(
             ));
             continue;
         }
-        // Node grid mu x [0, values...]; the 0 column is the baseline's.
-        let mut grid: Vec<Vec<Node>> = cand_nodes.iter().map(|n| vec![n.clone()]).collect();
-        let per_point = reqs.len() / (values.len() * cand_mu.len());
-        for _ in values {
-            for (i, row) in grid.iter_mut().enumerate() {
-                let chunk: Vec<SimCurve> = curves.drain(..per_point).collect();
-                let full: Vec<SimCurve> = if *effect == Effect::TipSubstrateContact {
-                    // Configurations at or below tip_lz keep the baseline
-                    // node's curves (module docs).
-                    let mut it = chunk.into_iter();
-                    obs.iter()
-                        .enumerate()
-                        .map(|(c, o)| {
-                            if o.config.lz() > settings.tip_lz {
-                                it.next().expect("one run per tip configuration")
-                            } else {
-                                cand_sims[i][c].clone()
-                            }
-                        })
-                        .collect()
-                } else {
-                    chunk
-                };
-                row.push(Node::new(obs, &full)?);
+        match outcome {
+            Ok(curves) => r.add(obs, settings, &cand, values, curves),
+            Err(e) => {
+                candidates.push(Candidate::not_applicable(
+                    effect,
+                    format!("not evaluated: its simulations failed: {e:#}"),
+                ));
+                continue;
             }
         }
-        let (p_nodes, k) = if *effect == Effect::TipSubstrateContact {
-            // The switch: the prediction with it on is the only column used.
-            for row in &mut grid {
-                row.remove(0);
+        let (fit, surface) = r.fit(obs, &cand)?;
+        candidates.push(candidate(obs, effect, &fit, &surface, &base_pred, g_ref));
+        fitted.insert(effect, (fit, surface));
+    }
+    // Complete the best screened candidate.
+    let best = (0..candidates.len())
+        .max_by(|&a, &b| candidates[a].delta_bic.total_cmp(&candidates[b].delta_bic));
+    if let Some(b) = best.filter(|&b| clear(&candidates[b])) {
+        let effect = candidates[b].effect;
+        let k = Effect::ALL
+            .iter()
+            .position(|&e| e == effect)
+            .expect("one of ALL");
+        let rest: Vec<f64> = settings
+            .candidate_values(effect, false)
+            .into_iter()
+            .filter(|v| !screen[k].contains(v))
+            .collect();
+        if !rest.is_empty() {
+            calibration.progress(0.6, &format!("candidates: completing {}", effect.name()));
+            let reqs = cand.requests(obs, settings, effect, &rest);
+            let r = &mut runs[k];
+            match calibration.evaluate(&reqs) {
+                Ok(curves) => {
+                    r.add(obs, settings, &cand, &rest, curves);
+                    let (fit, surface) = r.fit(obs, &cand)?;
+                    candidates[b] = candidate(obs, effect, &fit, &surface, &base_pred, g_ref);
+                    fitted.insert(effect, (fit, surface));
+                }
+                Err(e) => {
+                    candidates[b].note = format!(
+                        "{}; its remaining values {rest:?} were not evaluated: their \
+                         simulations failed: {e:#}",
+                        candidates[b].note
+                    );
+                }
             }
-            (vec![1.0], 3)
-        } else {
-            let mut p = vec![0.0];
-            p.extend(values);
-            (p, 3)
-        };
-        let surface = Surface {
-            mu: cand_mu.clone(),
-            p: p_nodes,
-            nodes: grid,
-        };
-        let fit = fit_surface(obs, &surface, k);
-        let delta_bic = base_bic - bic(&fit.misfit, k);
-        candidates.push(Candidate::fitted(
-            *effect,
-            &fit_parameters(*effect, &fit, g_ref),
-            fit.misfit.gap(),
-            fit.per_config.iter().map(Misfit::gap).collect(),
-            aic(&fit.misfit, k),
-            bic(&fit.misfit, k),
-            delta_bic,
-            fit.at_edge,
-        ));
-        fitted.insert(*effect, (fit, surface));
+        }
     }
     // Verdict: the best Delta BIC, if its evidence is clear.
-    let base_gap = base_misfit.gap();
     let mut order: Vec<usize> = (0..candidates.len()).collect();
     order.sort_by(|&a, &b| candidates[b].delta_bic.total_cmp(&candidates[a].delta_bic));
     let ranking: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
-    let noise_gap = total(&obs.iter().map(Observed::noise_misfit).collect::<Vec<_>>()).gap();
-    let above_noise = base_gap > settings.noise_factor * noise_gap;
-    let verdict = ranking.first().and_then(|c| {
-        let clear = c.delta_bic > settings.evidence_bic
-            && c.gap <= (1.0 - settings.min_gap_reduction) * base_gap
-            && above_noise;
-        clear.then_some(c.effect)
-    });
+    let verdict = ranking.first().filter(|c| clear(c)).map(|c| c.effect);
     // (d) Confirmation runs at the fitted values.
     calibration.progress(0.8, "confirming at the final mesh");
     let base_point = at(base.mu, base.scale * g_ref);
@@ -479,6 +467,203 @@ pub fn run(
         configurations,
         settings: format!("{settings:?}"),
     })
+}
+
+impl Settings {
+    /// The candidate's nonzero parameter values at G_ref: the screening
+    /// values (`screen`: the largest node only; the surface is then linear
+    /// in the parameter between 0 and it) or all of them.
+    fn candidate_values(&self, effect: Effect, screen: bool) -> Vec<f64> {
+        let nodes = match effect {
+            Effect::Adhesion => &self.adhesion_nodes[1..],
+            Effect::InterfacialShearStrength => &self.shear_strength_nodes[1..],
+            Effect::TipSubstrateContact => return vec![1.0],
+        };
+        match (screen, nodes.last()) {
+            (true, Some(&v)) => vec![v],
+            _ => nodes.to_vec(),
+        }
+    }
+}
+
+/// The baseline's mu nodes the candidates are simulated on, with the
+/// baseline's nodes and curves there (the p = 0 column).
+struct CandidateGrid {
+    mu: Vec<f64>,
+    nodes: Vec<Node>,
+    sims: Vec<Vec<SimCurve>>,
+}
+
+impl CandidateGrid {
+    /// The nodes of [`candidate_mu_indices`].
+    fn new(
+        settings: &Settings,
+        mu_nodes: &[f64],
+        nodes: &[Node],
+        sims: &[Vec<SimCurve>],
+    ) -> CandidateGrid {
+        let pick = candidate_mu_indices(settings, mu_nodes);
+        CandidateGrid {
+            mu: pick.iter().map(|&i| mu_nodes[i]).collect(),
+            nodes: pick.iter().map(|&i| nodes[i].clone()).collect(),
+            sims: pick.iter().map(|&i| sims[i].clone()).collect(),
+        }
+    }
+
+    /// The runs of `effect` at `values` on these mu nodes, values outer;
+    /// the tip switch only where l_z is above `tip_lz`.
+    fn requests(
+        &self,
+        obs: &[Observed],
+        settings: &Settings,
+        effect: Effect,
+        values: &[f64],
+    ) -> Vec<Request> {
+        let at = |mu: f64| ModelPoint {
+            adhesion_range: settings.adhesion_range,
+            ..ModelPoint::baseline(mu, settings.reference_shear_modulus)
+        };
+        let points: Vec<ModelPoint> = values
+            .iter()
+            .flat_map(|&v| self.mu.iter().map(move |&mu| at(mu).with(effect, v)))
+            .collect();
+        let only =
+            |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
+        requests(obs, &points, only)
+    }
+}
+
+/// Indices into the sorted `mu_nodes` (the settings' nodes and the
+/// refinements) of the candidates' mu nodes: those at least
+/// `candidate_node_spacing` apart, the settings' nodes first and then the
+/// refinements in the order they were made; ascending. All of them: a
+/// candidate's own optimum can lie far from the baseline's (measured on
+/// the hidden-tip data: 0.40 against 0.58; the three nodes nearest the
+/// baseline's optimum, 0.5 to 0.7, left it on the edge at 0.5).
+fn candidate_mu_indices(settings: &Settings, mu_nodes: &[f64]) -> Vec<usize> {
+    let mut kept: Vec<f64> = Vec::new();
+    for &mu in settings.mu_nodes.iter().chain(mu_nodes) {
+        if kept
+            .iter()
+            .all(|k| (k - mu).abs() >= settings.candidate_node_spacing)
+        {
+            kept.push(mu);
+        }
+    }
+    (0..mu_nodes.len())
+        .filter(|&i| kept.iter().any(|k| (k - mu_nodes[i]).abs() < 1e-12))
+        .collect()
+}
+
+/// A candidate's simulated columns: `columns[v][i]` are the curves of
+/// every configuration at `values[v]` and mu node i (values sorted).
+struct CandidateRuns {
+    effect: Effect,
+    values: Vec<f64>,
+    columns: Vec<Vec<Vec<SimCurve>>>,
+}
+
+impl CandidateRuns {
+    /// Adds the curves of [`CandidateGrid::requests`] at `values`.
+    /// Configurations the tip switch skips keep the baseline's curves
+    /// (module docs).
+    fn add(
+        &mut self,
+        obs: &[Observed],
+        settings: &Settings,
+        grid: &CandidateGrid,
+        values: &[f64],
+        curves: Vec<SimCurve>,
+    ) {
+        let mut it = curves.into_iter();
+        for &v in values {
+            let column: Vec<Vec<SimCurve>> = (0..grid.mu.len())
+                .map(|i| {
+                    obs.iter()
+                        .enumerate()
+                        .map(|(c, o)| {
+                            let simulated = self.effect != Effect::TipSubstrateContact
+                                || o.config.lz() > settings.tip_lz;
+                            if simulated {
+                                it.next().expect("one run per configuration and node")
+                            } else {
+                                grid.sims[i][c].clone()
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let k = self.values.partition_point(|&x| x < v);
+            self.values.insert(k, v);
+            self.columns.insert(k, column);
+        }
+    }
+
+    /// The surface mu x [0, values...] (the 0 column is the baseline's;
+    /// the switch has its one column only) and its fit.
+    fn fit(&self, obs: &[Observed], grid: &CandidateGrid) -> anyhow::Result<(Fit, Surface)> {
+        let switch = self.effect == Effect::TipSubstrateContact;
+        let mut nodes = Vec::new();
+        for (i, base) in grid.nodes.iter().enumerate() {
+            let mut row = if switch { vec![] } else { vec![base.clone()] };
+            for column in &self.columns {
+                row.push(Node::new(obs, &column[i])?);
+            }
+            nodes.push(row);
+        }
+        let mut p = if switch { vec![] } else { vec![0.0] };
+        p.extend(&self.values);
+        let surface = Surface {
+            mu: grid.mu.clone(),
+            p,
+            nodes,
+        };
+        Ok((fit_surface(obs, &surface, 3), surface))
+    }
+}
+
+/// The report's entry for a fitted candidate, compared with the
+/// baseline's prediction `base` on the points both predict.
+fn candidate(
+    obs: &[Observed],
+    effect: Effect,
+    fit: &Fit,
+    surface: &Surface,
+    base: &Prediction,
+    g_ref: f64,
+) -> Candidate {
+    let k = 3;
+    let (mb, mc) = common_misfits(obs, base, &surface.predict(fit.mu, fit.p));
+    let mut c = Candidate::fitted(
+        effect,
+        &fit_parameters(effect, fit, g_ref),
+        fit.misfit.gap(),
+        fit.per_config.iter().map(Misfit::gap).collect(),
+        aic(&fit.misfit, k),
+        bic(&fit.misfit, k),
+        bic(&mb, 2) - bic(&mc, k),
+        mc.gap() / mb.gap(),
+        fit.at_edge,
+    );
+    if effect != Effect::TipSubstrateContact {
+        let nodes: Vec<String> = surface.p.iter().map(|v| format!("{v}")).collect();
+        let screened = if surface.p.len() == 2 {
+            " (screened: linear in the parameter)"
+        } else {
+            ""
+        };
+        let note = format!(
+            "fitted on mu nodes {:?} x parameter nodes {} at G_ref{screened}",
+            surface.mu,
+            nodes.join(", ")
+        );
+        c.note = if c.note.is_empty() {
+            note
+        } else {
+            format!("{}; {note}", c.note)
+        };
+    }
+    c
 }
 
 fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
@@ -641,5 +826,36 @@ fn locate(
         own_mu_phases: own_phases,
         own_mu_gaps: own_misfit.iter().map(Misfit::gap).collect(),
         signatures,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Nodes 0.3 / 0.5 / 0.7 refined at 0.4025, 0.41, 0.52: 0.41 and 0.52
+    // are within 0.05 of kept nodes and are dropped.
+    #[test]
+    fn candidate_mu_nodes_are_spaced() {
+        let s = Settings::default();
+        let mu = [0.3, 0.4025, 0.41, 0.5, 0.52, 0.7];
+        assert_eq!(candidate_mu_indices(&s, &mu), vec![0, 1, 3, 5]);
+    }
+
+    // Screening uses the largest node; completion all of them; the switch
+    // has the one value.
+    #[test]
+    fn candidates_screen_on_their_largest_node() {
+        let s = Settings::default();
+        assert_eq!(s.candidate_values(Effect::Adhesion, true), vec![1.5]);
+        assert_eq!(s.candidate_values(Effect::Adhesion, false), vec![0.75, 1.5]);
+        assert_eq!(
+            s.candidate_values(Effect::InterfacialShearStrength, true),
+            vec![0.008]
+        );
+        assert_eq!(
+            s.candidate_values(Effect::TipSubstrateContact, true),
+            vec![1.0]
+        );
     }
 }

@@ -5,35 +5,33 @@
 //! Coarse meshes (s = 0.75 mm, substrate elements up to 2 mm), the
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
 //!
-//! Status, 14 Dec 2026 (session 5), measured on 2 cores through the CLI
-//! (same arguments as these tests), after three fixes the same day: the
-//! driver's pending-change limit (a spurious friction branch at mu = 0.4
-//! on the coarse mesh; solver test `increment_length_does_not_change_the_path`),
-//! candidate grids on mu nodes at least 0.05 apart, resampling of sparse simulated curves by the mean of their interpolant
-//! (taking the one increment inside a grid window biased them by up to
-//! slope x h/2, 4% of the force), and a least-squares refinement of each
-//! run's origin within 0.1 mm (the rise fit's noise):
-//! - hidden tip contact: PASSES: located at l_x = 1, H_c = 4.8 (l_z = 1),
-//!   verdict tip_substrate_contact, gap 0.058 -> 0.0088 (the noise alone
-//!   leaves 0.0077), mu 0.4027; 143 s on a quiet machine before the last
-//!   two fixes (292 s beside a test build after them). Runs in CI.
+//! Status, 14 Dec 2026 (session 6), measured on 2 cores through the CLI
+//! with the arguments of these tests, one case at a time on a quiet
+//! machine (synth + workflow, jobs):
+//! - hidden tip contact: PASSES: located at run-01 (l_x = 1, H_c = 4.8,
+//!   l_z = 1), verdict tip_substrate_contact (Delta BIC 306), gap
+//!   0.0585 -> 0.0088 (the noise alone leaves 0.0077), mu 0.4027;
+//!   7 s + 94 s, 44 jobs.
 //! - null: PASSES: verdict none (the baseline's gap 0.0120 is within twice
-//!   the noise floor 0.0065), mu = 0.4024 +- 0.002 (true 0.4); 17 s synth +
-//!   338 s workflow, 88 jobs.
+//!   the noise floor 0.0065), mu = 0.404 +- 0.003 (true 0.4); 15 s + 202 s,
+//!   52 jobs.
 //! - hidden adhesion (W = 1.5 J/m^2): PASSES: the premise holds (best mu
 //!   0.499 / 0.537 / 0.588 at l_x 1 / 0.75 / 0.5, rise 0.088), verdict
-//!   adhesion, gap 0.0543 -> 0.0180, mu 0.420, W 1.13 (-25%); 57 s synth +
-//!   513 s workflow alone (108 jobs; 999 s beside a full test run).
-//!   With W = 1 the same workflow recovered mu 0.372 and W 1.30 but the
-//!   data showed no clear mu trend (0.048), so the test uses 1.5.
+//!   adhesion (Delta BIC 527), gap 0.0543 -> 0.0173, mu 0.420, W 1.13
+//!   (-25%); 49 s + 441 s, 90 jobs.
+//! The three: 808 s (13.5 min). With W = 1 the data showed no clear mu
+//! trend (0.048, session 5), so the adhesion test uses 1.5.
 //!
-//! The tip-contact case runs in CI; the other two stay ignored: with them
-//! CI would pass its 30 min. Run them with
-//! `cargo test --release --test discrepancy -- --ignored --nocapture`.
+//! What made them fit CI (session 6): the solver crate is built without
+//! incremental compilation in the dev/test profile (a coarse SPP run 32.5 s
+//! -> 15.0 s, Cargo.toml), the candidates are screened on their largest
+//! parameter node and only the best is completed (null 88 -> 52 jobs,
+//! adhesion 108 -> 90), and the baseline stops refining when the optimum
+//! lies within 0.01 of a node.
 //!
 //! Earlier status (session 4): the null case passed in 933 s (100 jobs);
 //! the hidden tip contact case failed (verdict none, misfit at l_x = 1,
-//! H_c = 2.8, see above).
+//! H_c = 2.8, fixed in session 5 by the driver's pending-change limit).
 //!
 use serde_json::Value;
 use std::path::Path;
@@ -90,7 +88,6 @@ fn param(r: &Value, name: &str) -> f64 {
 }
 
 #[test]
-#[ignore = "passes in 9.5 min (108 coarse jobs, 14 Dec), kept out of CI for its time: see the module docs"]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
@@ -142,7 +139,6 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
 }
 
 #[test]
-#[ignore = "passes in 6 min (14 Dec), kept out of CI for its time: see the module docs"]
 fn null_data_name_no_effect_and_recover_mu() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(

@@ -13,7 +13,9 @@ pub struct IncrementSettings {
     pub initial_step: f64,
     pub min_step: f64,
     pub max_step: f64,
-    /// Grow the step after an increment that took at most this many iterations.
+    /// Grow the step after an increment that took at most this many
+    /// iterations (not counting those of an active-set pass whose result
+    /// was discarded, see `keep_state_on_failed_pass`).
     pub easy_iterations: usize,
     pub growth: f64,
     pub cutback: f64,
@@ -111,6 +113,9 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             total += o.timings;
             // Active-set loop: re-solve while the discrete state changes.
             let (mut passes, mut pending) = (0, 0);
+            // Iterations of passes whose result was discarded (the state
+            // before them kept): reported, but not held against the step.
+            let mut discarded = 0;
             while o.converged {
                 let before = pending;
                 pending = system.update_active_set(target, &trial);
@@ -134,6 +139,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     if system.evaluate(target, &trial, &mut r, None).is_ok() {
                         total.assembly += t.elapsed();
                         o.iterations += again.iterations;
+                        discarded += again.iterations;
                         o.timings += again.timings;
                         kept_states.push(format!(
                             "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
@@ -156,7 +162,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 ));
             }
             if o.converged {
-                outcome = Some((o, passes, pending));
+                outcome = Some((o, passes, pending, discarded));
                 break;
             }
             system.rollback();
@@ -177,7 +183,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 break;
             }
         }
-        let Some((o, active_set_passes, active_set_pending)) = outcome else {
+        let Some((o, active_set_passes, active_set_pending, discarded)) = outcome else {
             cutbacks += 1;
             step *= settings.cutback;
             if step < settings.min_step {
@@ -207,7 +213,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             timings: o.timings,
         };
         cutbacks = 0;
-        if o.iterations <= settings.easy_iterations {
+        if o.iterations - discarded <= settings.easy_iterations {
             step = (step * settings.growth).min(settings.max_step);
         }
         let control = observer.increment(system, &u, &report);
