@@ -57,7 +57,8 @@ pub const SNAP_KINETIC_ENERGY: f64 = 1e-6;
 /// peak in a dynamic increment (about 8 increments into the snap at
 /// l_x = 0.5, H_c = 2.8: measured). Not closer to 1: dynamic events with
 /// the force a little below its running peak also occur mid-curve
-/// (measured: l_x = 0.75, H_c = 2.8, mu = 0.4, W = 1.5 J/m^2 at
+/// (measured with a variant of the adhesion law that acts only after
+/// first contact, l_x = 0.75, H_c = 2.8, mu = 0.4, W = 1.5 J/m^2: at
 /// u = 1.50 mm, F_s at 0.998 of its peak, after which the force rises on).
 pub const SNAP_DROP: f64 = 0.95;
 /// ... of a peak above this multiple of G R^2 (adhesive jump-in at first

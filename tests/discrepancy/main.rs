@@ -19,6 +19,7 @@
 //!   0.499 / 0.537 / 0.588 at l_x 1 / 0.75 / 0.5, rise 0.088), verdict
 //!   adhesion (Delta BIC 527), gap 0.0543 -> 0.0173, mu 0.420, W 1.13
 //!   (-25%); 49 s + 441 s, 90 jobs.
+//!
 //! The three: 808 s (13.5 min). With W = 1 the data showed no clear mu
 //! trend (0.048, session 5), so the adhesion test uses 1.5.
 //!
