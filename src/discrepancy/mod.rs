@@ -1,11 +1,14 @@
 //! The discrepancy workflow (issue 5): where simulation and measurement
 //! disagree, which missing effect explains it, and how much the gap
 //! shrinks with it. [`observed`] prepares the measured runs, [`surface`]
-//! is the fitting engine, [`workflow`] the steps, [`report`] the output,
+//! is the fitting engine, [`workflow`] the steps (with [`locate`] for step b and [`candidates`]
+//! for step c), [`report`] the output,
 //! [`model`] the trait behind which the simulations run and [`service`]
 //! its implementation on the service's queue and pool; [`synth`] writes
 //! measured-like files from simulations.
 
+mod candidates;
+mod locate;
 pub mod model;
 pub mod observed;
 pub mod report;

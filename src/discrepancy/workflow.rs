@@ -30,12 +30,12 @@
 //! verification test `tip_contact` measures no change at all at
 //! l_z = 0.9), so those configurations keep the baseline's curves.
 
+use super::candidates::{candidate, CandidateGrid, CandidateRuns};
+use super::locate::locate;
 use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
-use super::observed::{Observed, Phase};
-use super::report::{
-    Candidate, ConfigReport, Locate, ParameterValue, Report, Signature, SignatureKind,
-};
-use super::surface::{common_misfits, misfits, phase_residuals, Misfit, Node, Prediction, Surface};
+use super::observed::Observed;
+use super::report::{Candidate, ConfigReport, ParameterValue, Report};
+use super::surface::{misfits, phase_residuals, Misfit, Node, Prediction, Surface};
 use crate::measured::curve::prepare_between;
 use std::collections::BTreeMap;
 
@@ -109,12 +109,12 @@ impl Default for Settings {
     }
 }
 
-fn bic(m: &Misfit, k: usize) -> f64 {
+pub(super) fn bic(m: &Misfit, k: usize) -> f64 {
     let n = m.n as f64;
     n * (m.sse / n).ln() + k as f64 * n.ln()
 }
 
-fn aic(m: &Misfit, k: usize) -> f64 {
+pub(super) fn aic(m: &Misfit, k: usize) -> f64 {
     let n = m.n as f64;
     n * (m.sse / n).ln() + 2.0 * k as f64
 }
@@ -125,7 +125,7 @@ fn total(v: &[Misfit]) -> Misfit {
 
 /// One request per configuration (those `only` keeps) and point, points
 /// outer.
-fn requests(
+pub(super) fn requests(
     obs: &[Observed],
     points: &[ModelPoint],
     only: impl Fn(&Observed) -> bool,
@@ -156,17 +156,17 @@ fn unscaled(obs: &[Observed], sims: &[SimCurve]) -> anyhow::Result<Prediction> {
 }
 
 /// The fitted candidate: its surface, optimum and figures.
-struct Fit {
-    mu: f64,
-    p: f64,
-    scale: f64,
-    misfit: Misfit,
-    per_config: Vec<Misfit>,
-    se: (f64, f64),
-    at_edge: bool,
+pub(super) struct Fit {
+    pub(super) mu: f64,
+    pub(super) p: f64,
+    pub(super) scale: f64,
+    pub(super) misfit: Misfit,
+    pub(super) per_config: Vec<Misfit>,
+    pub(super) se: (f64, f64),
+    pub(super) at_edge: bool,
 }
 
-fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
+pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
     let (mu, p, _) = s.minimise(|a, b| s.misfit(obs, a, b).sse);
     let pred = s.predict(mu, p);
     let per_config = misfits(obs, &pred);
@@ -290,14 +290,7 @@ pub fn run(
             && c.gap_ratio <= 1.0 - settings.min_gap_reduction
             && above_noise
     };
-    let mut runs: Vec<CandidateRuns> = Effect::ALL
-        .iter()
-        .map(|&e| CandidateRuns {
-            effect: e,
-            values: Vec::new(),
-            columns: Vec::new(),
-        })
-        .collect();
+    let mut runs: Vec<CandidateRuns> = Effect::ALL.iter().map(|&e| CandidateRuns::new(e)).collect();
     let screen: Vec<Vec<f64>> = Effect::ALL
         .iter()
         .map(|&e| settings.candidate_values(e, true))
@@ -469,203 +462,6 @@ pub fn run(
     })
 }
 
-impl Settings {
-    /// The candidate's nonzero parameter values at G_ref: the screening
-    /// values (`screen`: the largest node only; the surface is then linear
-    /// in the parameter between 0 and it) or all of them.
-    fn candidate_values(&self, effect: Effect, screen: bool) -> Vec<f64> {
-        let nodes = match effect {
-            Effect::Adhesion => &self.adhesion_nodes[1..],
-            Effect::InterfacialShearStrength => &self.shear_strength_nodes[1..],
-            Effect::TipSubstrateContact => return vec![1.0],
-        };
-        match (screen, nodes.last()) {
-            (true, Some(&v)) => vec![v],
-            _ => nodes.to_vec(),
-        }
-    }
-}
-
-/// The baseline's mu nodes the candidates are simulated on, with the
-/// baseline's nodes and curves there (the p = 0 column).
-struct CandidateGrid {
-    mu: Vec<f64>,
-    nodes: Vec<Node>,
-    sims: Vec<Vec<SimCurve>>,
-}
-
-impl CandidateGrid {
-    /// The nodes of [`candidate_mu_indices`].
-    fn new(
-        settings: &Settings,
-        mu_nodes: &[f64],
-        nodes: &[Node],
-        sims: &[Vec<SimCurve>],
-    ) -> CandidateGrid {
-        let pick = candidate_mu_indices(settings, mu_nodes);
-        CandidateGrid {
-            mu: pick.iter().map(|&i| mu_nodes[i]).collect(),
-            nodes: pick.iter().map(|&i| nodes[i].clone()).collect(),
-            sims: pick.iter().map(|&i| sims[i].clone()).collect(),
-        }
-    }
-
-    /// The runs of `effect` at `values` on these mu nodes, values outer;
-    /// the tip switch only where l_z is above `tip_lz`.
-    fn requests(
-        &self,
-        obs: &[Observed],
-        settings: &Settings,
-        effect: Effect,
-        values: &[f64],
-    ) -> Vec<Request> {
-        let at = |mu: f64| ModelPoint {
-            adhesion_range: settings.adhesion_range,
-            ..ModelPoint::baseline(mu, settings.reference_shear_modulus)
-        };
-        let points: Vec<ModelPoint> = values
-            .iter()
-            .flat_map(|&v| self.mu.iter().map(move |&mu| at(mu).with(effect, v)))
-            .collect();
-        let only =
-            |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
-        requests(obs, &points, only)
-    }
-}
-
-/// Indices into the sorted `mu_nodes` (the settings' nodes and the
-/// refinements) of the candidates' mu nodes: those at least
-/// `candidate_node_spacing` apart, the settings' nodes first and then the
-/// refinements in the order they were made; ascending. All of them: a
-/// candidate's own optimum can lie far from the baseline's (measured on
-/// the hidden-tip data: 0.40 against 0.58; the three nodes nearest the
-/// baseline's optimum, 0.5 to 0.7, left it on the edge at 0.5).
-fn candidate_mu_indices(settings: &Settings, mu_nodes: &[f64]) -> Vec<usize> {
-    let mut kept: Vec<f64> = Vec::new();
-    for &mu in settings.mu_nodes.iter().chain(mu_nodes) {
-        if kept
-            .iter()
-            .all(|k| (k - mu).abs() >= settings.candidate_node_spacing)
-        {
-            kept.push(mu);
-        }
-    }
-    (0..mu_nodes.len())
-        .filter(|&i| kept.iter().any(|k| (k - mu_nodes[i]).abs() < 1e-12))
-        .collect()
-}
-
-/// A candidate's simulated columns: `columns[v][i]` are the curves of
-/// every configuration at `values[v]` and mu node i (values sorted).
-struct CandidateRuns {
-    effect: Effect,
-    values: Vec<f64>,
-    columns: Vec<Vec<Vec<SimCurve>>>,
-}
-
-impl CandidateRuns {
-    /// Adds the curves of [`CandidateGrid::requests`] at `values`.
-    /// Configurations the tip switch skips keep the baseline's curves
-    /// (module docs).
-    fn add(
-        &mut self,
-        obs: &[Observed],
-        settings: &Settings,
-        grid: &CandidateGrid,
-        values: &[f64],
-        curves: Vec<SimCurve>,
-    ) {
-        let mut it = curves.into_iter();
-        for &v in values {
-            let column: Vec<Vec<SimCurve>> = (0..grid.mu.len())
-                .map(|i| {
-                    obs.iter()
-                        .enumerate()
-                        .map(|(c, o)| {
-                            let simulated = self.effect != Effect::TipSubstrateContact
-                                || o.config.lz() > settings.tip_lz;
-                            if simulated {
-                                it.next().expect("one run per configuration and node")
-                            } else {
-                                grid.sims[i][c].clone()
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let k = self.values.partition_point(|&x| x < v);
-            self.values.insert(k, v);
-            self.columns.insert(k, column);
-        }
-    }
-
-    /// The surface mu x [0, values...] (the 0 column is the baseline's;
-    /// the switch has its one column only) and its fit.
-    fn fit(&self, obs: &[Observed], grid: &CandidateGrid) -> anyhow::Result<(Fit, Surface)> {
-        let switch = self.effect == Effect::TipSubstrateContact;
-        let mut nodes = Vec::new();
-        for (i, base) in grid.nodes.iter().enumerate() {
-            let mut row = if switch { vec![] } else { vec![base.clone()] };
-            for column in &self.columns {
-                row.push(Node::new(obs, &column[i])?);
-            }
-            nodes.push(row);
-        }
-        let mut p = if switch { vec![] } else { vec![0.0] };
-        p.extend(&self.values);
-        let surface = Surface {
-            mu: grid.mu.clone(),
-            p,
-            nodes,
-        };
-        Ok((fit_surface(obs, &surface, 3), surface))
-    }
-}
-
-/// The report's entry for a fitted candidate, compared with the
-/// baseline's prediction `base` on the points both predict.
-fn candidate(
-    obs: &[Observed],
-    effect: Effect,
-    fit: &Fit,
-    surface: &Surface,
-    base: &Prediction,
-    g_ref: f64,
-) -> Candidate {
-    let k = 3;
-    let (mb, mc) = common_misfits(obs, base, &surface.predict(fit.mu, fit.p));
-    let mut c = Candidate::fitted(
-        effect,
-        &fit_parameters(effect, fit, g_ref),
-        fit.misfit.gap(),
-        fit.per_config.iter().map(Misfit::gap).collect(),
-        aic(&fit.misfit, k),
-        bic(&fit.misfit, k),
-        bic(&mb, 2) - bic(&mc, k),
-        mc.gap() / mb.gap(),
-        fit.at_edge,
-    );
-    if effect != Effect::TipSubstrateContact {
-        let nodes: Vec<String> = surface.p.iter().map(|v| format!("{v}")).collect();
-        let screened = if surface.p.len() == 2 {
-            " (screened: linear in the parameter)"
-        } else {
-            ""
-        };
-        let note = format!(
-            "fitted on mu nodes {:?} x parameter nodes {} at G_ref{screened}",
-            surface.mu,
-            nodes.join(", ")
-        );
-        c.note = if c.note.is_empty() {
-            note
-        } else {
-            format!("{}; {note}", c.note)
-        };
-    }
-    c
-}
-
 fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
     let mut m = BTreeMap::new();
     m.insert("mu".into(), ParameterValue::new(f.mu, f.se.0, "1"));
@@ -676,7 +472,11 @@ fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> 
     m
 }
 
-fn fit_parameters(effect: Effect, f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
+pub(super) fn fit_parameters(
+    effect: Effect,
+    f: &Fit,
+    g_ref: f64,
+) -> BTreeMap<String, ParameterValue> {
     let mut m = fit_parameters_base(f, g_ref);
     if let Some((name, units)) = effect.parameter() {
         m.insert(
@@ -690,172 +490,4 @@ fn fit_parameters(effect: Effect, f: &Fit, g_ref: f64) -> BTreeMap<String, Param
         );
     }
     m
-}
-
-/// (b): per configuration and phase residuals, the largest, and the
-/// signatures. `pred` is the calibrated baseline (one mu), `own_pred` each
-/// configuration at its own best mu. The disagreement is located where the
-/// baseline fails even with a configuration's own mu (the largest
-/// structural misfit): one mu for all spreads a single configuration's
-/// misfit over the others, so the common fit's map alone can point
-/// elsewhere.
-fn locate(
-    obs: &[Observed],
-    pred: &Prediction,
-    per_config: &[Misfit],
-    own_mu: &[(f64, f64)],
-    own_pred: &Prediction,
-) -> Locate {
-    let phases = phase_residuals(obs, pred);
-    let own_phases = phase_residuals(obs, own_pred);
-    let own_misfit = misfits(obs, own_pred);
-    let mut largest = (0, Phase::Rise, f64::MIN);
-    for (c, row) in own_phases.iter().enumerate() {
-        for (k, v) in row.iter().enumerate() {
-            if let Some(v) = v {
-                if *v > largest.2 {
-                    largest = (c, Phase::ALL[k], *v);
-                }
-            }
-        }
-    }
-    let mut signatures = Vec::new();
-    // Best mu against l_x: mean per l_x, least-squares slope over runs.
-    let mut by_lx: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
-    for (o, m) in obs.iter().zip(own_mu) {
-        by_lx
-            .entry((o.config.lx * 1000.0).round() as i64)
-            .or_default()
-            .push(m.0);
-    }
-    let means: Vec<(f64, f64)> = by_lx
-        .iter()
-        .map(|(k, v)| (*k as f64 / 1000.0, v.iter().sum::<f64>() / v.len() as f64))
-        .collect();
-    if means.len() >= 2 {
-        let (lo, hi) = (means[0], means[means.len() - 1]);
-        let rise = lo.1 - hi.1;
-        let text = means
-            .iter()
-            .map(|(lx, mu)| format!("{mu:.3} at l_x = {lx}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        signatures.push(Signature {
-            kind: SignatureKind::BestMuTrendsWithLx,
-            present: rise > 0.05,
-            value: rise,
-            text: format!("each configuration's best mu: {text} (rise as l_x falls {rise:+.3})"),
-        });
-    }
-    // Tensile normal force before separation where the baseline has none.
-    let mut tensile = (f64::MAX, 0.0, String::new(), 0.0);
-    for (o, (_, pn)) in obs.iter().zip(pred) {
-        for (i, p) in pn.iter().enumerate() {
-            if o.phase[i] == Phase::Separation || o.curve.masked[i] {
-                continue;
-            }
-            if let (Some(m), Some(p)) = (o.curve.normal[i], *p) {
-                let margin = 3.0 * o.noise[1];
-                if m < -margin && p > m + margin && m < tensile.0 {
-                    tensile = (m, o.grid[i], o.name.clone(), p);
-                }
-            }
-        }
-    }
-    let present = tensile.0 < f64::MAX;
-    signatures.push(Signature {
-        kind: SignatureKind::TensileNormalForceBeforeSeparation,
-        present,
-        value: if present { tensile.0 } else { 0.0 },
-        text: if present {
-            format!(
-                "measured normal force {:.4e} N (tensile) at u = {:.2} mm in {}, where the \
-                 baseline predicts {:+.4e} N",
-                tensile.0, tensile.1, tensile.2, tensile.3
-            )
-        } else {
-            "no tensile normal force beyond the noise before separation".into()
-        },
-    });
-    // Excess force only at l_z = 1 (each configuration at its own mu).
-    let gaps: Vec<f64> = per_config.iter().map(Misfit::gap).collect();
-    let (pred, per_config) = (own_pred, &own_misfit);
-    let high: Vec<usize> = (0..obs.len())
-        .filter(|&c| obs[c].config.lz() > 0.95)
-        .collect();
-    let low: Vec<usize> = (0..obs.len())
-        .filter(|&c| obs[c].config.lz() <= 0.95)
-        .collect();
-    if !high.is_empty() && !low.is_empty() {
-        let signed = |c: usize| {
-            let (o, (ps, pn)) = (&obs[c], &pred[c]);
-            let (mut s, mut n) = (0.0, 0);
-            for i in 0..o.grid.len() {
-                for (m, p) in [(o.curve.shear[i], ps[i]), (o.curve.normal[i], pn[i])] {
-                    if let (Some(m), Some(p), false) = (m, p, o.curve.masked[i]) {
-                        s += m - p;
-                        n += 1;
-                    }
-                }
-            }
-            let m = per_config[c];
-            s / n.max(1) as f64 / (m.norm / m.n.max(1) as f64).sqrt()
-        };
-        let gap_high = high
-            .iter()
-            .map(|&c| per_config[c].gap())
-            .fold(0.0, f64::max);
-        let gap_low = low.iter().map(|&c| per_config[c].gap()).fold(0.0, f64::max);
-        let excess = high.iter().map(|&c| signed(c)).sum::<f64>() / high.len() as f64;
-        signatures.push(Signature {
-            kind: SignatureKind::ExcessForceOnlyAtLz1,
-            present: gap_high > 2.0 * gap_low && excess > 0.0,
-            value: gap_high / gap_low,
-            text: format!(
-                "gap at l_z = 1 {gap_high:.3} against at most {gap_low:.3} elsewhere; mean \
-                 measured-minus-baseline force at l_z = 1 {excess:+.3} of its RMS force"
-            ),
-        });
-    }
-    Locate {
-        largest_configuration: obs[largest.0].name.clone(),
-        largest_phase: largest.1,
-        largest_value: largest.2,
-        phases,
-        gaps,
-        own_mu_phases: own_phases,
-        own_mu_gaps: own_misfit.iter().map(Misfit::gap).collect(),
-        signatures,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    // Nodes 0.3 / 0.5 / 0.7 refined at 0.4025, 0.41, 0.52: 0.41 and 0.52
-    // are within 0.05 of kept nodes and are dropped.
-    #[test]
-    fn candidate_mu_nodes_are_spaced() {
-        let s = Settings::default();
-        let mu = [0.3, 0.4025, 0.41, 0.5, 0.52, 0.7];
-        assert_eq!(candidate_mu_indices(&s, &mu), vec![0, 1, 3, 5]);
-    }
-
-    // Screening uses the largest node; completion all of them; the switch
-    // has the one value.
-    #[test]
-    fn candidates_screen_on_their_largest_node() {
-        let s = Settings::default();
-        assert_eq!(s.candidate_values(Effect::Adhesion, true), vec![1.5]);
-        assert_eq!(s.candidate_values(Effect::Adhesion, false), vec![0.75, 1.5]);
-        assert_eq!(
-            s.candidate_values(Effect::InterfacialShearStrength, true),
-            vec![0.008]
-        );
-        assert_eq!(
-            s.candidate_values(Effect::TipSubstrateContact, true),
-            vec![1.0]
-        );
-    }
 }
