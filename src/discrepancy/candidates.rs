@@ -68,10 +68,15 @@ impl CandidateGrid {
             .iter()
             .flat_map(|&v| self.mu.iter().map(move |&mu| at(mu).with(effect, v)))
             .collect();
-        let only =
-            |o: &Observed| effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz;
-        requests(obs, &points, only)
+        requests(obs, &points, |o| simulated(settings, effect, o))
     }
+}
+
+/// Whether `effect` is simulated for configuration `o`: all but the tip
+/// switch at or below `tip_lz`, where it changes nothing (the
+/// configuration keeps the baseline's curves).
+fn simulated(settings: &Settings, effect: Effect, o: &Observed) -> bool {
+    effect != Effect::TipSubstrateContact || o.config.lz() > settings.tip_lz
 }
 
 /// Indices into the sorted `mu_nodes` (the settings' nodes and the
@@ -132,9 +137,7 @@ impl CandidateRuns {
                     obs.iter()
                         .enumerate()
                         .map(|(c, o)| {
-                            let simulated = self.effect != Effect::TipSubstrateContact
-                                || o.config.lz() > settings.tip_lz;
-                            if simulated {
+                            if simulated(settings, self.effect, o) {
                                 it.next().expect("one run per configuration and node")
                             } else {
                                 grid.sims[i][c].clone()
@@ -187,7 +190,7 @@ pub(super) fn candidate(
     g_ref: f64,
 ) -> Candidate {
     let k = 3;
-    let (mb, mc) = common_misfits(obs, base, &surface.predict(fit.mu, fit.p));
+    let (mb, mc) = common_misfits(obs, base, &fit.prediction);
     let mut c = Candidate::fitted(
         effect,
         &fit_parameters(effect, fit, g_ref),

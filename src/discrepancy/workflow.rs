@@ -162,6 +162,8 @@ pub(super) struct Fit {
     pub(super) scale: f64,
     pub(super) misfit: Misfit,
     pub(super) per_config: Vec<Misfit>,
+    /// The prediction at the optimum.
+    pub(super) prediction: Prediction,
     pub(super) se: (f64, f64),
     pub(super) at_edge: bool,
 }
@@ -182,6 +184,7 @@ pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
         scale: s.scale(mu, p),
         misfit: total(&per_config),
         per_config,
+        prediction: pred,
         se: s.standard_errors(obs, mu, p, k),
         at_edge,
     }
@@ -270,11 +273,11 @@ pub fn run(
         .collect();
     // (b) Locate.
     calibration.progress(0.3, "locating the disagreement");
-    let base_pred = baseline.predict(base.mu, 0.0);
+    let base_pred = &base.prediction;
     let own_pred: Prediction = (0..nc)
         .map(|c| baseline.predict(own_mu[c].0, 0.0).swap_remove(c))
         .collect();
-    let locate = locate(obs, &base_pred, &base.per_config, &own_mu, &own_pred);
+    let locate = locate(obs, base_pred, &base.per_config, &own_mu, &own_pred);
     // (c) Candidates, in two rounds. Screen: every candidate on its
     // screening values only (module docs), all runs in one batch. Complete:
     // the best screened candidate, if its evidence is already clear, gets
@@ -329,7 +332,7 @@ pub fn run(
             }
         }
         let (fit, surface) = r.fit(obs, &cand)?;
-        candidates.push(candidate(obs, effect, &fit, &surface, &base_pred, g_ref));
+        candidates.push(candidate(obs, effect, &fit, &surface, base_pred, g_ref));
         fitted.insert(effect, (fit, surface));
     }
     // Complete the best screened candidate.
@@ -354,7 +357,7 @@ pub fn run(
                 Ok(curves) => {
                     r.add(obs, settings, &cand, &rest, curves);
                     let (fit, surface) = r.fit(obs, &cand)?;
-                    candidates[b] = candidate(obs, effect, &fit, &surface, &base_pred, g_ref);
+                    candidates[b] = candidate(obs, effect, &fit, &surface, base_pred, g_ref);
                     fitted.insert(effect, (fit, surface));
                 }
                 Err(e) => {
