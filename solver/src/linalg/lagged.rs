@@ -11,8 +11,9 @@
 //! Policy: `factorize` records the matrix; it refactors when there is no
 //! factorization yet or the previous solve needed more than `refactor_above`
 //! GMRES iterations. `solve_in_place` runs GMRES to `tolerance`; if it fails
-//! within `max_iterations` it refactors with the current matrix and solves
-//! again.
+//! within `lagged_iterations` (factors of an earlier matrix) or
+//! `max_iterations` (factors of this one) it refactors with the current
+//! matrix and solves again.
 //!
 //! A new sparsity pattern (contact coupling new nodes) does not by itself
 //! force a factorization: the stored factors act on vectors of the same
@@ -36,6 +37,11 @@ pub struct LaggedSettings {
     pub refactor_above: usize,
     /// Factor (K + K^T)/2 instead of K.
     pub symmetric_part: bool,
+    /// GMRES iterations a solve gets on factors of an earlier matrix before
+    /// the current one is factored and the solve starts again (a fresh
+    /// factorization gets `max_iterations`; factors of another pattern at
+    /// most `2 refactor_above`).
+    pub lagged_iterations: usize,
 }
 
 impl Default for LaggedSettings {
@@ -46,6 +52,7 @@ impl Default for LaggedSettings {
             max_iterations: 120,
             refactor_above: 30,
             symmetric_part: true,
+            lagged_iterations: 120,
         }
     }
 }
@@ -70,6 +77,8 @@ pub struct LaggedKrylov<F> {
     factored_pattern: Option<Arc<CscPattern>>,
     /// The stored factors are of a matrix with another pattern.
     stale_pattern: bool,
+    /// The stored factors are of the current matrix.
+    fresh: bool,
     refactor: bool,
     /// Tolerance asked for by the caller (None: `settings.tolerance`).
     requested: Option<f64>,
@@ -85,6 +94,7 @@ impl<F: LinearSolver> LaggedKrylov<F> {
             transpose: None,
             factored_pattern: None,
             stale_pattern: false,
+            fresh: false,
             refactor: true,
             requested: None,
         }
@@ -126,6 +136,7 @@ impl<F: LinearSolver> LaggedKrylov<F> {
         self.stats.factorizations += 1;
         self.factored_pattern = Some(m.pattern.clone());
         self.stale_pattern = false;
+        self.fresh = true;
         self.refactor = false;
         Ok(())
     }
@@ -154,6 +165,7 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
         if self.refactor || !same_dofs {
             self.factor_now()?;
         } else {
+            self.fresh = false;
             self.stale_pattern = !self
                 .factored_pattern
                 .as_ref()
@@ -175,10 +187,12 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
             let inner = &mut self.inner;
             let mut failed = None;
             let s = self.settings;
-            let max_iterations = if self.stale_pattern {
+            let max_iterations = if self.fresh {
+                s.max_iterations
+            } else if self.stale_pattern {
                 s.max_iterations.min(2 * s.refactor_above)
             } else {
-                s.max_iterations
+                s.max_iterations.min(s.lagged_iterations)
             };
             let outcome = gmres(
                 &b,
@@ -292,6 +306,44 @@ mod tests {
         s.solve_in_place(&mut b).unwrap();
         assert_eq!(s.stats.factorizations, 1, "{:?}", s.stats);
         assert!(max_abs_diff(&x, &b) < 1e-8);
+    }
+
+    // Factors of a matrix far from the current one (diagonal 2.05 against
+    // 4, skewed): with `lagged_iterations` = 5 the solve gives up on them
+    // after 5 GMRES iterations, factors the current matrix and solves in a
+    // step or two; with the default 120 it grinds on the old factors.
+    #[test]
+    fn a_poor_lagged_preconditioner_is_given_up_after_lagged_iterations() {
+        let n = 300;
+        let old = test_tridiagonal(n, 0.0, 2.05);
+        let mut now = old.clone();
+        now.values
+            .copy_from_slice(&test_tridiagonal(n, 0.6, 4.0).values);
+        let x: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin()).collect();
+        let mut b0 = vec![0.0; n];
+        now.mul_vec(&x, &mut b0);
+        let mut run = |lagged_iterations| {
+            let mut s = LaggedKrylov::new(
+                SparseLu::new(1),
+                LaggedSettings {
+                    symmetric_part: false,
+                    lagged_iterations,
+                    ..Default::default()
+                },
+            );
+            s.factorize(&old).unwrap();
+            s.factorize(&now).unwrap();
+            let mut b = b0.clone();
+            s.solve_in_place(&mut b).unwrap();
+            assert!(max_abs_diff(&x, &b) < 1e-8);
+            s.stats
+        };
+        let capped = run(5);
+        assert_eq!(capped.factorizations, 2, "{capped:?}");
+        assert!(capped.gmres_iterations <= 7, "{capped:?}");
+        let patient = run(120);
+        assert_eq!(patient.factorizations, 1, "{patient:?}");
+        assert!(patient.gmres_iterations > 7, "{patient:?}");
     }
 
     #[test]

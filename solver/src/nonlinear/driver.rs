@@ -2,6 +2,14 @@
 //! cut back when Newton fails and grow when it converges easily. Each
 //! increment starts from a secant predictor (linear extrapolation of the last
 //! two converged states), falling back to the last state if that fails.
+//!
+//! Within an increment the discrete state (the contact facets) is fixed
+//! during Newton and checked once Newton has converged; if it changed, the
+//! increment is solved again (an active-set pass). A solve that such a
+//! change may still follow need not be accurate: with `pass_tolerance` > 1
+//! it stops at that multiple of the force tolerance, and only the state
+//! whose active set has settled is solved to the full tolerance (and its
+//! active set checked once more there).
 
 use super::newton::{newton_solve, NewtonSettings};
 use super::{Control, IncrementReport, IncrementalSystem, Observer, SolveError, Timings};
@@ -31,8 +39,14 @@ pub struct IncrementSettings {
     pub keep_state_on_failed_pass: bool,
     /// An increment whose active-set passes end with changes still pending
     /// (points cycling between facets, or the passes ran out) is accepted
-    /// only if its step is at most this; a longer one is cut back.
+    /// only if its step is at most this; a longer one is cut back, and the
+    /// increment after an accepted one with changes pending is no longer.
     pub pending_step_limit: f64,
+    /// Newton solves that an active-set change may still follow stop at
+    /// this multiple of the force tolerance; the state is brought to the
+    /// full tolerance once the active set has settled (and checked again
+    /// there). 1 solves every pass to the full tolerance.
+    pub pass_tolerance: f64,
 }
 
 impl Default for IncrementSettings {
@@ -49,6 +63,7 @@ impl Default for IncrementSettings {
             retry_below_iterations: usize::MAX,
             keep_state_on_failed_pass: false,
             pending_step_limit: f64::INFINITY,
+            pass_tolerance: 1.0,
         }
     }
 }
@@ -109,7 +124,16 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     trial[i] += s * (u[i] - up[i]);
                 }
             }
-            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+            // Solves an active-set change may follow stop at the loose
+            // tolerance; `tight` says whether `trial` holds the full one.
+            let loose = newton.loosened(settings.pass_tolerance);
+            let first = if settings.pass_tolerance > 1.0 {
+                &loose
+            } else {
+                newton
+            };
+            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, first);
+            let mut tight = settings.pass_tolerance <= 1.0;
             total += o.timings;
             // Active-set loop: re-solve while the discrete state changes.
             let (mut passes, mut pending) = (0, 0);
@@ -123,21 +147,46 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 // facets) or the passes ran out.
                 let cycling = passes >= 2 && pending >= before;
                 if pending == 0 || passes == settings.active_set_passes || cycling {
-                    break;
+                    if tight {
+                        break;
+                    }
+                    // Full tolerance under the facets the state was solved
+                    // with, then the active set is checked again there.
+                    if pending > 0 {
+                        system.revert_active_set();
+                    }
+                    let fine =
+                        newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+                    total += fine.timings;
+                    o.absorb(fine);
+                    tight = true;
+                    continue;
                 }
                 passes += 1;
                 converged.copy_from_slice(&trial);
-                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, &loose);
                 total += again.timings;
                 if !again.converged && settings.keep_state_on_failed_pass {
                     system.revert_active_set();
                     trial.copy_from_slice(&converged);
                     // The last evaluation must be the kept state's: commit
                     // and the observer read it.
-                    let mut r = vec![0.0; n];
-                    let t = std::time::Instant::now();
-                    if system.evaluate(target, &trial, &mut r, None).is_ok() {
+                    let kept = if tight {
+                        let mut r = vec![0.0; n];
+                        let t = std::time::Instant::now();
+                        let ok = system.evaluate(target, &trial, &mut r, None).is_ok();
                         total.assembly += t.elapsed();
+                        ok
+                    } else {
+                        let fine =
+                            newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
+                        total += fine.timings;
+                        let ok = fine.converged;
+                        o.iterations += fine.iterations;
+                        o.timings += fine.timings;
+                        ok
+                    };
+                    if kept {
                         o.iterations += again.iterations;
                         discarded += again.iterations;
                         o.timings += again.timings;
@@ -148,14 +197,12 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                         break;
                     }
                 }
-                o.converged = again.converged;
-                o.failure = again.failure;
-                o.iterations += again.iterations;
-                o.residual_history.extend(again.residual_history);
-                o.energy_history.extend(again.energy_history);
-                o.timings += again.timings;
+                tight = settings.pass_tolerance <= 1.0;
+                o.absorb(again);
             }
-            if o.converged && pending > 0 && h > settings.pending_step_limit {
+            // (The step is compared with a margin: lambda + step - lambda need not
+            // be the step exactly, and the step may have been capped to the limit.)
+            if o.converged && pending > 0 && h > settings.pending_step_limit * (1.0 + 1e-9) {
                 o.converged = false;
                 o.failure = Some(format!(
                     "{pending} active-set changes still pending after {passes} passes"
@@ -215,6 +262,9 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
         cutbacks = 0;
         if o.iterations - discarded <= settings.easy_iterations {
             step = (step * settings.growth).min(settings.max_step);
+        }
+        if active_set_pending > 0 {
+            step = step.min(settings.pending_step_limit);
         }
         let control = observer.increment(system, &u, &report);
         reports.push(report);

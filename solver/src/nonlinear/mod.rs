@@ -8,6 +8,8 @@
 //! elements, contact or meshes.
 
 mod driver;
+#[cfg(test)]
+mod driver_tests;
 mod newton;
 
 pub use driver::{solve_incrementally, IncrementSettings, StaticSolution};

@@ -55,6 +55,19 @@ impl Default for NewtonSettings {
     }
 }
 
+impl NewtonSettings {
+    /// The same solve stopped at `factor` times the force tolerance, without
+    /// the energy test (for a state an active-set change may still replace).
+    pub fn loosened(&self, factor: f64) -> NewtonSettings {
+        NewtonSettings {
+            force_tolerance: self.force_tolerance * factor,
+            absolute_force_tolerance: self.absolute_force_tolerance * factor,
+            energy_waiver: 1.0,
+            ..*self
+        }
+    }
+}
+
 /// Result of one Newton solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewtonOutcome {
@@ -65,6 +78,19 @@ pub struct NewtonOutcome {
     pub timings: Timings,
     /// Why it failed, when it did.
     pub failure: Option<String>,
+}
+
+impl NewtonOutcome {
+    /// Continues this outcome with the solve that followed it (from its end
+    /// state): the later verdict, the iterations and histories of both.
+    pub fn absorb(&mut self, next: NewtonOutcome) {
+        self.converged = next.converged;
+        self.failure = next.failure;
+        self.iterations += next.iterations;
+        self.residual_history.extend(next.residual_history);
+        self.energy_history.extend(next.energy_history);
+        self.timings += next.timings;
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {

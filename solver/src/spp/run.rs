@@ -171,6 +171,10 @@ fn run_in_pool(
     let unsymmetric = LaggedSettings {
         symmetric_part: false,
         refactor_above: 12,
+        // A factorization costs about 30 GMRES iterations here: a solve
+        // that has not converged on old factors after 40 gets fresh ones
+        // (the default 120 let the snap's failing attempts grind on).
+        lagged_iterations: 40,
         ..LaggedSettings::default()
     };
     let mut lagged_lu = LaggedKrylov::new(SparseLu::single_precision(params.threads), unsymmetric);
@@ -193,7 +197,11 @@ fn run_in_pool(
             * params.shear_modulus
             * params.geometry.radius
             * params.geometry.radius,
-        linear_tolerance: 1e-4,
+        // GMRES to 1e-3 relative (1e-4 before): fewer GMRES iterations and
+        // factorizations for about the same Newton iterations (s = 0.5:
+        // 95 factorizations and 6,517 GMRES iterations against 117 and
+        // 6,850; 1e-2 needs 28% more Newton iterations).
+        linear_tolerance: 1e-3,
         stagnation_iterations: 5,
         ..NewtonSettings::default()
     };
@@ -214,6 +222,12 @@ fn run_in_pool(
         // 26% low at u = 2 mm, 0.228 vs 0.307 N with 0.05 mm increments);
         // with this limit it follows the small-increment path within 0.3%.
         pending_step_limit: 0.25 * params.max_increment / u_max,
+        // The solves an active-set pass may follow stop at 1e5 times the
+        // force tolerance (1e-2 relative): on the s = 0.5 run the increments
+        // before the snap took 273 Newton iterations instead of 311; 1e3
+        // saved less (294), 1e6 / 1e7 more before the rim entry went worse
+        // (283 / 306; BENCHMARKS.md, session 7).
+        pass_tolerance: 1e5,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;

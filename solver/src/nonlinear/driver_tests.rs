@@ -1,0 +1,253 @@
+//! The increment driver on a one-unknown system with a discrete "active
+//! set": a stiffening spring u + u^3 = lambda F that meets a penalty wall at
+//! u = GAP. Which side of the wall counts is fixed during Newton and decided
+//! after it converged, as the contact facets of the SPP runs are.
+
+use super::driver::{solve_incrementally, IncrementSettings};
+use super::{
+    Control, EvaluationError, IncrementReport, IncrementalSystem, NewtonSettings, StaticSolution,
+};
+use crate::linalg::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
+use std::sync::Arc;
+
+const F: f64 = 3.0;
+const GAP: f64 = 0.6;
+const WALL: f64 = 50.0;
+
+/// How the toy's active set misbehaves inside the load window `window`.
+#[derive(Clone, Copy, PartialEq)]
+enum Trouble {
+    None,
+    /// Every check there reports one change (a point cycling between facets).
+    Cycling,
+    /// A re-solve there has no solution (the residual stays positive).
+    FailingPass,
+}
+
+struct Toy {
+    wall: bool,
+    before: Option<bool>,
+    trouble: Trouble,
+    window: (f64, f64),
+    /// Set by a change inside the window, cleared by a revert.
+    poisoned: bool,
+    scale: f64,
+}
+
+impl Toy {
+    fn new(trouble: Trouble) -> Self {
+        Toy {
+            wall: false,
+            before: None,
+            trouble,
+            window: (0.3, 0.7),
+            poisoned: false,
+            scale: 1.0,
+        }
+    }
+}
+
+impl IncrementalSystem for Toy {
+    fn n_free(&self) -> usize {
+        1
+    }
+
+    fn evaluate(
+        &mut self,
+        lambda: f64,
+        u: &[f64],
+        residual: &mut [f64],
+        tangent: Option<&mut CscMatrix>,
+    ) -> Result<(), EvaluationError> {
+        let x = u[0];
+        let (mut r, mut k) = (x + x * x * x - lambda * F, 1.0 + 3.0 * x * x);
+        if self.wall {
+            r += WALL * (x - GAP);
+            k += WALL;
+        }
+        if self.poisoned {
+            // No root: Newton creeps towards the minimum and stagnates.
+            r = 1e-3 + (x - 0.5).powi(2);
+            k = 2.0 * (x - 0.5);
+        }
+        residual[0] = r;
+        if let Some(t) = tangent {
+            t.values[0] = k;
+        }
+        self.scale = (lambda * F).max(1.0);
+        Ok(())
+    }
+
+    fn new_tangent(&self) -> CscMatrix {
+        CscMatrix::zeros(Arc::new(CscPattern::from_columns(vec![vec![0]])))
+    }
+
+    fn force_scale(&self) -> f64 {
+        self.scale
+    }
+
+    fn update_active_set(&mut self, lambda: f64, u: &[f64]) -> usize {
+        self.before = Some(self.wall);
+        let inside = (self.window.0..self.window.1).contains(&lambda);
+        match self.trouble {
+            Trouble::Cycling if inside => return 1,
+            Trouble::FailingPass if inside && !self.poisoned => {
+                self.poisoned = true;
+                return 1;
+            }
+            _ => {}
+        }
+        let wall = u[0] > GAP;
+        let changed = usize::from(wall != self.wall);
+        self.wall = wall;
+        changed
+    }
+
+    fn revert_active_set(&mut self) {
+        if let Some(w) = self.before.take() {
+            self.wall = w;
+        }
+        self.poisoned = false;
+    }
+
+    fn rollback(&mut self) {
+        self.poisoned = false;
+    }
+}
+
+/// Direct solve of the 1 x 1 system.
+struct Scalar(f64);
+
+impl LinearSolver for Scalar {
+    fn name(&self) -> &'static str {
+        "scalar"
+    }
+    fn analyze(&mut self, _: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
+        Ok(())
+    }
+    fn factorize(&mut self, m: &CscMatrix) -> Result<(), LinearSolverError> {
+        self.0 = m.values[0];
+        Ok(())
+    }
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        rhs[0] /= self.0;
+        Ok(())
+    }
+}
+
+fn run(toy: &mut Toy, settings: &IncrementSettings, newton: &NewtonSettings) -> StaticSolution {
+    let mut all = |_: &Toy, _: &[f64], _: &IncrementReport| Control::Continue;
+    solve_incrementally(toy, &mut Scalar(1.0), vec![0.0], newton, settings, &mut all)
+        .expect("the toy solves")
+}
+
+fn settings() -> IncrementSettings {
+    IncrementSettings {
+        initial_step: 0.05,
+        max_step: 0.2,
+        ..IncrementSettings::default()
+    }
+}
+
+/// The root of u + u^3 + WALL (u - GAP) = F (the wall is on at lambda = 1).
+fn exact_end() -> f64 {
+    let mut u = GAP;
+    for _ in 0..50 {
+        let r = u + u.powi(3) + WALL * (u - GAP) - F;
+        u -= r / (1.0 + 3.0 * u * u + WALL);
+    }
+    u
+}
+
+// Solves an active-set change may follow stop at 1e4 times the tolerance;
+// the end state must still hold the full one: the same end as solving every
+// pass fully (to 1e-12) and the last residual of every increment within the
+// force bound (1e-8 of the force scale).
+#[test]
+fn loose_passes_end_at_the_full_tolerance() {
+    let newton = NewtonSettings::default();
+    let full = run(&mut Toy::new(Trouble::None), &settings(), &newton);
+    let loose_settings = IncrementSettings {
+        pass_tolerance: 1e4,
+        ..settings()
+    };
+    let loose = run(&mut Toy::new(Trouble::None), &loose_settings, &newton);
+    assert!((full.u[0] - exact_end()).abs() < 1e-12, "{}", full.u[0]);
+    assert!((loose.u[0] - exact_end()).abs() < 1e-12, "{}", loose.u[0]);
+    assert!(loose.increments.iter().any(|r| r.active_set_passes > 0));
+    for r in &loose.increments {
+        let last = *r.residual_history.last().unwrap();
+        assert!(last <= 1e-8 * (r.load_factor * F).max(1.0), "{r:?}");
+    }
+}
+
+// An increment accepted with changes still pending (the cycling point) is
+// at most `pending_step_limit` long, and so is the increment after it: the
+// step does not grow past the limit only to be cut back.
+#[test]
+fn steps_after_pending_changes_stay_within_the_limit() {
+    let limit = 0.02;
+    let s = IncrementSettings {
+        pending_step_limit: limit,
+        ..settings()
+    };
+    let sol = run(
+        &mut Toy::new(Trouble::Cycling),
+        &s,
+        &NewtonSettings::default(),
+    );
+    let reports = &sol.increments;
+    assert!(reports.iter().filter(|r| r.active_set_pending > 0).count() > 3);
+    for w in reports.windows(2) {
+        if w[0].active_set_pending > 0 {
+            assert!(w[0].step <= limit + 1e-15 && w[1].step <= limit + 1e-15);
+        }
+    }
+    // Once an increment was accepted with a change pending, none is cut back.
+    let first = reports
+        .iter()
+        .position(|r| r.active_set_pending > 0)
+        .unwrap();
+    assert!(reports[first + 1..].iter().all(|r| r.cutbacks == 0));
+    // Out of the window the step grows again to its largest.
+    assert!(reports.iter().any(|r| r.load_factor > 0.7 && r.step > 0.1));
+}
+
+// A failed re-solve whose state before it is kept (`keep_state_on_failed_pass`)
+// costs its stagnating iterations, but they do not count against the step:
+// the increments with a kept state still grow the step (1.5x) while their
+// own first solve was easy.
+#[test]
+fn failed_passes_do_not_hold_back_the_step() {
+    let s = IncrementSettings {
+        keep_state_on_failed_pass: true,
+        easy_iterations: 4,
+        initial_step: 0.01,
+        ..settings()
+    };
+    let newton = NewtonSettings {
+        stagnation_iterations: 5,
+        ..NewtonSettings::default()
+    };
+    let sol = run(&mut Toy::new(Trouble::FailingPass), &s, &newton);
+    let kept: Vec<&IncrementReport> = sol
+        .increments
+        .iter()
+        .filter(|r| !r.kept_states.is_empty())
+        .collect();
+    assert!(kept.len() >= 2);
+    assert!(kept.iter().all(|r| r.iterations > s.easy_iterations));
+    let mut grown = 0;
+    for w in sol.increments.windows(2) {
+        if !w[0].kept_states.is_empty() && w[0].step * 1.5 < s.max_step && w[1].load_factor < 1.0 {
+            assert!(
+                w[1].step > w[0].step * 1.49,
+                "{} -> {}",
+                w[0].step,
+                w[1].step
+            );
+            grown += 1;
+        }
+    }
+    assert!(grown >= 1);
+}
