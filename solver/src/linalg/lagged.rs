@@ -322,7 +322,7 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin()).collect();
         let mut b0 = vec![0.0; n];
         now.mul_vec(&x, &mut b0);
-        let mut run = |lagged_iterations| {
+        let run = |lagged_iterations| {
             let mut s = LaggedKrylov::new(
                 SparseLu::new(1),
                 LaggedSettings {
