@@ -126,13 +126,13 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             }
             // Solves an active-set change may follow stop at the loose
             // tolerance; `tight` says whether `trial` holds the full one.
-            let loose = newton.loosened(settings.pass_tolerance);
-            let first = if settings.pass_tolerance > 1.0 {
-                &loose
+            // (Off, pass_tolerance 1: every solve with the caller's settings.)
+            let loose = if settings.pass_tolerance > 1.0 {
+                newton.loosened(settings.pass_tolerance)
             } else {
-                newton
+                *newton
             };
-            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, first);
+            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, &loose);
             let mut tight = settings.pass_tolerance <= 1.0;
             total += o.timings;
             // Active-set loop: re-solve while the discrete state changes.

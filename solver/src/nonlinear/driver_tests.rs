@@ -32,6 +32,9 @@ struct Toy {
     /// Set by a change inside the window, cleared by a revert.
     poisoned: bool,
     scale: f64,
+    /// The tangent handed to Newton is this multiple of the true one (> 1:
+    /// linear convergence, so where a solve stops shows).
+    tangent_factor: f64,
 }
 
 impl Toy {
@@ -43,6 +46,7 @@ impl Toy {
             window: (0.3, 0.7),
             poisoned: false,
             scale: 1.0,
+            tangent_factor: 1.0,
         }
     }
 }
@@ -72,7 +76,7 @@ impl IncrementalSystem for Toy {
         }
         residual[0] = r;
         if let Some(t) = tangent {
-            t.values[0] = k;
+            t.values[0] = k * self.tangent_factor;
         }
         self.scale = (lambda * F).max(1.0);
         Ok(())
@@ -178,6 +182,30 @@ fn loose_passes_end_at_the_full_tolerance() {
     for r in &loose.increments {
         let last = *r.residual_history.last().unwrap();
         assert!(last <= 1e-8 * (r.load_factor * F).max(1.0), "{r:?}");
+    }
+}
+
+// With full passes (pass_tolerance 1) the re-solve after an active-set
+// change is held to the caller's settings as the first solve is: with the
+// energy test never met, every increment must end below energy_waiver x the
+// force bound (a loosened re-solve stops at the bound itself). The tangent
+// is 25% stiff, so Newton converges linearly (rate 0.2) and stops where its
+// test says.
+#[test]
+fn full_passes_re_solve_with_the_callers_settings() {
+    let newton = NewtonSettings {
+        energy_tolerance: 0.0,
+        energy_waiver: 1e-4,
+        max_iterations: 60,
+        ..NewtonSettings::default()
+    };
+    let mut toy = Toy::new(Trouble::None);
+    toy.tangent_factor = 1.25;
+    let sol = run(&mut toy, &settings(), &newton);
+    assert!(sol.increments.iter().any(|r| r.active_set_passes > 0));
+    for r in &sol.increments {
+        let last = *r.residual_history.last().unwrap();
+        assert!(last <= 1e-4 * 1e-8 * (r.load_factor * F).max(1.0), "{r:?}");
     }
 }
 
