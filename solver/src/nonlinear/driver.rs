@@ -5,11 +5,8 @@
 //!
 //! Within an increment the discrete state (the contact facets) is fixed
 //! during Newton and checked once Newton has converged; if it changed, the
-//! increment is solved again (an active-set pass). A solve that such a
-//! change may still follow need not be accurate: with `pass_tolerance` > 1
-//! it stops at that multiple of the force tolerance, and only the state
-//! whose active set has settled is solved to the full tolerance (and its
-//! active set checked once more there).
+//! increment is solved again (an active-set pass), every pass to the full
+//! tolerance.
 
 use super::newton::{newton_solve, NewtonSettings};
 use super::{Control, IncrementReport, IncrementalSystem, Observer, SolveError, Timings};
@@ -42,11 +39,6 @@ pub struct IncrementSettings {
     /// only if its step is at most this; a longer one is cut back, and the
     /// increment after an accepted one with changes pending is no longer.
     pub pending_step_limit: f64,
-    /// Newton solves that an active-set change may still follow stop at
-    /// this multiple of the force tolerance; the state is brought to the
-    /// full tolerance once the active set has settled (and checked again
-    /// there). 1 solves every pass to the full tolerance.
-    pub pass_tolerance: f64,
 }
 
 impl Default for IncrementSettings {
@@ -63,7 +55,6 @@ impl Default for IncrementSettings {
             retry_below_iterations: usize::MAX,
             keep_state_on_failed_pass: false,
             pending_step_limit: f64::INFINITY,
-            pass_tolerance: 1.0,
         }
     }
 }
@@ -124,16 +115,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     trial[i] += s * (u[i] - up[i]);
                 }
             }
-            // Solves an active-set change may follow stop at the loose
-            // tolerance; `tight` says whether `trial` holds the full one.
-            // (Off, pass_tolerance 1: every solve with the caller's settings.)
-            let loose = if settings.pass_tolerance > 1.0 {
-                newton.loosened(settings.pass_tolerance)
-            } else {
-                *newton
-            };
-            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, &loose);
-            let mut tight = settings.pass_tolerance <= 1.0;
+            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
             total += o.timings;
             // Active-set loop: re-solve while the discrete state changes.
             let (mut passes, mut pending) = (0, 0);
@@ -147,46 +129,21 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 // facets) or the passes ran out.
                 let cycling = passes >= 2 && pending >= before;
                 if pending == 0 || passes == settings.active_set_passes || cycling {
-                    if tight {
-                        break;
-                    }
-                    // Full tolerance under the facets the state was solved
-                    // with, then the active set is checked again there.
-                    if pending > 0 {
-                        system.revert_active_set();
-                    }
-                    let fine =
-                        newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
-                    total += fine.timings;
-                    o.absorb(fine);
-                    tight = true;
-                    continue;
+                    break;
                 }
                 passes += 1;
                 converged.copy_from_slice(&trial);
-                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, &loose);
+                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
                 total += again.timings;
                 if !again.converged && settings.keep_state_on_failed_pass {
                     system.revert_active_set();
                     trial.copy_from_slice(&converged);
                     // The last evaluation must be the kept state's: commit
                     // and the observer read it.
-                    let kept = if tight {
-                        let mut r = vec![0.0; n];
-                        let t = std::time::Instant::now();
-                        let ok = system.evaluate(target, &trial, &mut r, None).is_ok();
+                    let mut r = vec![0.0; n];
+                    let t = std::time::Instant::now();
+                    if system.evaluate(target, &trial, &mut r, None).is_ok() {
                         total.assembly += t.elapsed();
-                        ok
-                    } else {
-                        let fine =
-                            newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
-                        total += fine.timings;
-                        let ok = fine.converged;
-                        o.iterations += fine.iterations;
-                        o.timings += fine.timings;
-                        ok
-                    };
-                    if kept {
                         o.iterations += again.iterations;
                         discarded += again.iterations;
                         o.timings += again.timings;
@@ -197,7 +154,6 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                         break;
                     }
                 }
-                tight = settings.pass_tolerance <= 1.0;
                 o.absorb(again);
             }
             // (The step is compared with a margin: lambda + step - lambda need not

@@ -163,36 +163,14 @@ fn exact_end() -> f64 {
     u
 }
 
-// Solves an active-set change may follow stop at 1e4 times the tolerance;
-// the end state must still hold the full one: the same end as solving every
-// pass fully (to 1e-12) and the last residual of every increment within the
-// force bound (1e-8 of the force scale).
+// The re-solve after an active-set change is held to the caller's settings
+// as the first solve is: with the energy test never met, every increment
+// must end below energy_waiver x the force bound (a re-solve with looser
+// settings would stop at the bound itself), and at the exact root. The
+// tangent is 25% stiff, so Newton converges linearly (rate 0.2) and stops
+// where its test says.
 #[test]
-fn loose_passes_end_at_the_full_tolerance() {
-    let newton = NewtonSettings::default();
-    let full = run(&mut Toy::new(Trouble::None), &settings(), &newton);
-    let loose_settings = IncrementSettings {
-        pass_tolerance: 1e4,
-        ..settings()
-    };
-    let loose = run(&mut Toy::new(Trouble::None), &loose_settings, &newton);
-    assert!((full.u[0] - exact_end()).abs() < 1e-12, "{}", full.u[0]);
-    assert!((loose.u[0] - exact_end()).abs() < 1e-12, "{}", loose.u[0]);
-    assert!(loose.increments.iter().any(|r| r.active_set_passes > 0));
-    for r in &loose.increments {
-        let last = *r.residual_history.last().unwrap();
-        assert!(last <= 1e-8 * (r.load_factor * F).max(1.0), "{r:?}");
-    }
-}
-
-// With full passes (pass_tolerance 1) the re-solve after an active-set
-// change is held to the caller's settings as the first solve is: with the
-// energy test never met, every increment must end below energy_waiver x the
-// force bound (a loosened re-solve stops at the bound itself). The tangent
-// is 25% stiff, so Newton converges linearly (rate 0.2) and stops where its
-// test says.
-#[test]
-fn full_passes_re_solve_with_the_callers_settings() {
+fn active_set_passes_re_solve_with_the_callers_settings() {
     let newton = NewtonSettings {
         energy_tolerance: 0.0,
         energy_waiver: 1e-4,
@@ -202,6 +180,7 @@ fn full_passes_re_solve_with_the_callers_settings() {
     let mut toy = Toy::new(Trouble::None);
     toy.tangent_factor = 1.25;
     let sol = run(&mut toy, &settings(), &newton);
+    assert!((sol.u[0] - exact_end()).abs() < 1e-12, "{}", sol.u[0]);
     assert!(sol.increments.iter().any(|r| r.active_set_passes > 0));
     for r in &sol.increments {
         let last = *r.residual_history.last().unwrap();

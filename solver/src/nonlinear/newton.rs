@@ -55,19 +55,6 @@ impl Default for NewtonSettings {
     }
 }
 
-impl NewtonSettings {
-    /// The same solve stopped at `factor` times the force tolerance, without
-    /// the energy test (for a state an active-set change may still replace).
-    pub fn loosened(&self, factor: f64) -> NewtonSettings {
-        NewtonSettings {
-            force_tolerance: self.force_tolerance * factor,
-            absolute_force_tolerance: self.absolute_force_tolerance * factor,
-            energy_waiver: 1.0,
-            ..*self
-        }
-    }
-}
-
 /// Result of one Newton solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewtonOutcome {

@@ -222,13 +222,6 @@ fn run_in_pool(
         // 26% low at u = 2 mm, 0.228 vs 0.307 N with 0.05 mm increments);
         // with this limit it follows the small-increment path within 0.3%.
         pending_step_limit: 0.25 * params.max_increment / u_max,
-        // Off (1): loose solves before an active-set pass (1e5) took the
-        // s = 0.3 run from 1,240 to 1,005 Newton iterations (460 -> 434-451
-        // s) but made the coarse stop-at-snap jobs of the discrepancy
-        // workflow 15% slower (13.8 -> 15.9 s for fewer iterations: the
-        // extra evaluation and search per increment cost more than the
-        // iterations saved on a small mesh); BENCHMARKS.md, session 7.
-        pass_tolerance: 1.0,
     };
     let mut run = SppRun::default();
     let mut first_contact: Option<f64> = None;
