@@ -21,4 +21,5 @@ lint:
 # Benchmarks of BENCHMARKS.md (release build, not part of the tests).
 bench: setup
 	bench/newton.sh
+	bench/spp-run.sh
 	bench/service.sh

@@ -89,8 +89,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     println!("mesh {} nodes  {} equations", s.nodes, s.free_dofs);
     println!(
-        "increments {}  Newton iterations {}  separated {}  final u {:.4} mm",
-        s.increments, s.newton_iterations, s.separated, s.final_u
+        "increments {}  Newton iterations {} (+ {} in failed attempts)  separated {}  final u {:.4} mm",
+        s.increments, s.newton_iterations, s.failed_newton_iterations, s.separated, s.final_u
     );
     println!(
         "max penetration {:.3e} mm  max kinetic energy {:.3e} N mm  pattern rebuilds {}",

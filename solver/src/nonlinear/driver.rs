@@ -91,6 +91,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     let mut converged = vec![0.0; n];
     let mut cutbacks = 0;
     let mut failures = Vec::new();
+    let mut failed_iterations = 0;
     let mut kept_states = Vec::new();
     while lambda < 1.0 {
         if reports.len() >= settings.max_increments {
@@ -173,6 +174,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             // failed was not the problem: the step is too long.
             let early = o.iterations <= settings.retry_below_iterations;
             let t = &o.timings;
+            failed_iterations += o.iterations;
             failures.push(format!(
                 "lambda {target:.9}: {} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
                 o.failure.as_deref().unwrap_or("no convergence"),
@@ -212,6 +214,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
             active_set_passes,
             active_set_pending,
             failures: std::mem::take(&mut failures),
+            failed_iterations: std::mem::take(&mut failed_iterations),
             kept_states: std::mem::take(&mut kept_states),
             timings: o.timings,
         };

@@ -216,6 +216,12 @@ fn steps_after_pending_changes_stay_within_the_limit() {
         .position(|r| r.active_set_pending > 0)
         .unwrap();
     assert!(reports[first + 1..].iter().all(|r| r.cutbacks == 0));
+    // The attempts cut back for their pending changes had converged solves:
+    // their iterations are reported as failed ones, and only there.
+    assert!(reports[..=first].iter().any(|r| r.cutbacks > 0));
+    for r in reports {
+        assert_eq!(r.cutbacks > 0, r.failed_iterations > 0, "{r:?}");
+    }
     // Out of the window the step grows again to its largest.
     assert!(reports.iter().any(|r| r.load_factor > 0.7 && r.step > 0.1));
 }

@@ -124,6 +124,8 @@ pub struct IncrementReport {
     pub active_set_pending: usize,
     /// Why each failed attempt before this increment failed.
     pub failures: Vec<String>,
+    /// Newton iterations of those failed attempts (not in `iterations`).
+    pub failed_iterations: usize,
     /// Active-set re-solves that failed while the state converged before
     /// them was kept (`IncrementSettings::keep_state_on_failed_pass`).
     pub kept_states: Vec<String>,

@@ -37,6 +37,9 @@ pub struct SppSummary {
     pub u_at_peak_normal: f64,
     pub increments: usize,
     pub newton_iterations: usize,
+    /// Newton iterations of failed attempts (cut back), not counted in
+    /// `newton_iterations`: together they are the run's Newton work.
+    pub failed_newton_iterations: usize,
     pub separated: bool,
     pub final_u: f64,
     /// Largest penetration left by the penalty over the run (mm).
@@ -250,6 +253,7 @@ fn run_in_pool(
         s.damping_energy = rec.damping_energy;
         s.increments += 1;
         s.newton_iterations += report.iterations;
+        s.failed_newton_iterations += report.failed_iterations;
         s.final_u = rec.u;
         if rec.shear_force() > s.peak_shear_force {
             s.peak_shear_force = rec.shear_force();
