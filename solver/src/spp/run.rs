@@ -201,9 +201,10 @@ fn run_in_pool(
             * params.geometry.radius
             * params.geometry.radius,
         // GMRES to 1e-3 relative (1e-4 before): fewer GMRES iterations and
-        // factorizations for about the same Newton iterations (s = 0.5:
-        // 95 factorizations and 6,517 GMRES iterations against 117 and
-        // 6,850; 1e-2 needs 28% more Newton iterations).
+        // factorizations for about the same Newton iterations (s = 0.5,
+        // measured with session 7's loose passes, since removed: 95
+        // factorizations and 6,517 GMRES iterations against 117 and 6,850;
+        // 1e-2 needs 28% more Newton iterations; BENCHMARKS.md, session 7).
         linear_tolerance: 1e-3,
         stagnation_iterations: 5,
         ..NewtonSettings::default()
