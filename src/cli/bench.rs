@@ -126,10 +126,25 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         )
         .expect("SPD")
     });
-    let t_lu = if args.lu {
+    // The LU: symbolic analysis with a fresh COLAMD ordering, and of a new
+    // pattern of the same size (as contact makes) reusing that ordering;
+    // numeric factorization in f64 and in f32 (the GMRES preconditioner of
+    // the SPP runs) and the f32 solve.
+    let lu_times = if args.lu {
         let mut lu = SparseLu::new(args.threads);
-        lu.analyze(&k.pattern)?;
-        Some(time(args.repeat, || lu.factorize(&k).unwrap()).0)
+        let (symbolic, _) = time(1, || lu.analyze(&k.pattern).unwrap());
+        let (numeric, _) = time(args.repeat, || lu.factorize(&k).unwrap());
+        let again = std::sync::Arc::new((*k.pattern).clone());
+        let (reused, _) = time(1, || lu.analyze(&again).unwrap());
+        let mut lu32 = SparseLu::single_precision(args.threads);
+        lu32.analyze(&k.pattern)?;
+        let (numeric32, _) = time(args.repeat, || lu32.factorize(&k).unwrap());
+        let mut y = r.clone();
+        let (solve32, _) = time(args.repeat.max(5), || {
+            y.copy_from_slice(&r);
+            lu32.solve_in_place(&mut y).unwrap()
+        });
+        Some([symbolic, reused, numeric, numeric32, solve32])
     } else {
         None
     };
@@ -161,8 +176,18 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         ms(t_solve)
     );
     println!("faer Llt (high-level){:9.1} ms", ms(t_faer));
-    if let Some(t) = t_lu {
-        println!("numeric LU           {:9.1} ms", ms(t));
+    if let Some([symbolic, reused, numeric, numeric32, solve32]) = lu_times {
+        println!(
+            "symbolic LU          {:9.1} ms (COLAMD; {:.1} ms reusing the ordering)",
+            ms(symbolic),
+            ms(reused)
+        );
+        println!("numeric LU           {:9.1} ms", ms(numeric));
+        println!(
+            "numeric LU in f32    {:9.1} ms (solve {:.2} ms)",
+            ms(numeric32),
+            ms(solve32)
+        );
     }
     println!("one Newton iteration {:9.1} ms", ms(iteration));
     if let Some(mib) = peak_memory_mib() {

@@ -4,6 +4,11 @@
 //! Solves A x = b for x with A x computed by `apply` and the preconditioner
 //! M^-1 by `precondition` (both in place on the given vector): GMRES on
 //! A M^-1 y = b, x = M^-1 y, so the residual it minimises is the true one.
+//! The preconditioned basis vectors z_k = M^-1 v_k are kept (the flexible
+//! form), so x = Z y needs no further preconditioner application: one per
+//! iteration, against one more per restart cycle for x = M^-1 V y (with a
+//! fresh factorization GMRES takes one iteration, so that halves the
+//! triangular solves of such a call).
 
 /// Outcome of a GMRES solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +45,7 @@ pub fn gmres(
     }
     let m = restart.max(1);
     let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
-    let mut z = vec![0.0; n];
+    let mut z: Vec<Vec<f64>> = vec![vec![0.0; n]; m];
     let mut w = vec![0.0; n];
     let mut h = vec![vec![0.0; m]; m + 1];
     let (mut cs, mut sn, mut g) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
@@ -70,9 +75,9 @@ pub fn gmres(
         g[0] = beta;
         let mut k_done = 0;
         for k in 0..m {
-            z.copy_from_slice(&v[k]);
-            precondition(&mut z);
-            apply(&z, &mut w);
+            z[k].copy_from_slice(&v[k]);
+            precondition(&mut z[k]);
+            apply(&z[k], &mut w);
             // Modified Gram-Schmidt.
             for j in 0..=k {
                 h[j][k] = dot(&w, &v[j]);
@@ -107,21 +112,16 @@ pub fn gmres(
                 break;
             }
         }
-        // y = H^-1 g (upper triangular), x += M^-1 V y
+        // y = H^-1 g (upper triangular), x += Z y = M^-1 V y
         let mut y = vec![0.0; k_done];
         for i in (0..k_done).rev() {
             let s: f64 = (i + 1..k_done).map(|j| h[i][j] * y[j]).sum();
             y[i] = (g[i] - s) / h[i][i];
         }
-        z.fill(0.0);
         for (j, yj) in y.iter().enumerate() {
             for i in 0..n {
-                z[i] += yj * v[j][i];
+                x[i] += yj * z[j][i];
             }
-        }
-        precondition(&mut z);
-        for i in 0..n {
-            x[i] += z[i];
         }
     }
 }
@@ -160,5 +160,35 @@ mod tests {
             z.iter_mut().for_each(|v| *v /= 3.0)
         });
         assert!(o2.converged && o2.iterations <= o.iterations);
+    }
+
+    #[test]
+    fn one_preconditioner_application_per_iteration_also_over_restarts() {
+        let n = 60;
+        let apply = |x: &[f64], y: &mut [f64]| {
+            for i in 0..n {
+                y[i] = (2.0 + (i % 7) as f64) * x[i] - if i > 0 { x[i - 1] } else { 0.0 };
+            }
+        };
+        let b: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin() + 1.0).collect();
+        let mut x = vec![0.0; n];
+        let mut applications = 0;
+        // Restart 4: several cycles; the preconditioner only scales.
+        let o = gmres(&b, &mut x, 4, 400, 1e-10, apply, |z| {
+            applications += 1;
+            z.iter_mut().for_each(|v| *v *= 0.5)
+        });
+        assert!(o.converged && o.iterations > 4, "{o:?}");
+        assert_eq!(applications, o.iterations);
+        let mut ax = vec![0.0; n];
+        apply(&x, &mut ax);
+        let res = ax
+            .iter()
+            .zip(&b)
+            .map(|(a, c)| (a - c).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(res <= 1.01e-10 * b_norm, "residual {res:e}");
     }
 }

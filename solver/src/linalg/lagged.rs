@@ -100,6 +100,11 @@ impl<F: LinearSolver> LaggedKrylov<F> {
         }
     }
 
+    /// The solver whose factorizations precondition GMRES.
+    pub fn inner(&self) -> &F {
+        &self.inner
+    }
+
     fn factor_now(&mut self) -> Result<(), LinearSolverError> {
         let m = self.matrix.as_ref().ok_or(LinearSolverError::NotAnalyzed)?;
         if self.settings.symmetric_part {
@@ -230,12 +235,12 @@ impl<F: LinearSolver> LinearSolver for LaggedKrylov<F> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{max_abs_diff, test_tridiagonal, SparseCholesky, SparseLu};
+    use super::super::{max_abs_diff, test_tridiagonal, Precision, SparseCholesky, SparseLu};
     use super::*;
 
     /// GMRES preconditioned by `inner`, factoring K itself (not its
     /// symmetric part).
-    fn lagged_lu(inner: SparseLu) -> LaggedKrylov<SparseLu> {
+    fn lagged_lu<T: Precision>(inner: SparseLu<T>) -> LaggedKrylov<SparseLu<T>> {
         LaggedKrylov::new(
             inner,
             LaggedSettings {

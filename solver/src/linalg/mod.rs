@@ -4,14 +4,16 @@
 //! The pattern is analysed once (symbolic factorization, fill-reducing
 //! ordering) and reused by every numeric factorization with the same pattern.
 
-mod faer_direct;
+mod cholesky;
 mod gmres;
 mod lagged;
+mod lu;
 mod pattern;
 
-pub use faer_direct::{SparseCholesky, SparseLu};
+pub use cholesky::SparseCholesky;
 pub use gmres::{gmres, GmresOutcome};
 pub use lagged::{LaggedKrylov, LaggedSettings, LaggedStats};
+pub use lu::{LuStats, Precision, SparseLu};
 pub use pattern::CscPattern;
 
 use std::sync::Arc;

@@ -57,6 +57,10 @@ pub struct SppSummary {
     pub factorizations: usize,
     /// GMRES iterations in all (lagged solver).
     pub gmres_iterations: usize,
+    /// Symbolic LU analyses (one per new pattern factored) and those of
+    /// them that computed a new column ordering (LU solvers).
+    pub lu_analyses: usize,
+    pub lu_orderings: usize,
     /// Mesh size of the run: nodes and free dofs (equations).
     pub nodes: usize,
     pub free_dofs: usize,
@@ -289,5 +293,12 @@ fn run_in_pool(
     };
     run.summary.factorizations = stats.map_or(run.summary.newton_iterations, |s| s.factorizations);
     run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
+    let lu_stats = match params.linear_solver {
+        LinearSolverChoice::Lu => lu.stats,
+        LinearSolverChoice::LaggedLu => lagged_lu.inner().stats,
+        LinearSolverChoice::LaggedCholesky => Default::default(),
+    };
+    run.summary.lu_analyses = lu_stats.analyses;
+    run.summary.lu_orderings = lu_stats.orderings;
     Ok(run)
 }

@@ -1,13 +1,13 @@
-//! Direct solvers on faer's sparse factorizations.
+//! Direct symmetric solver on faer's sparse Cholesky factorizations.
 //!
 //! * [`SparseCholesky`]: symmetric factorization (supernodal, AMD ordering) for
 //!   the symmetric tangents of hyperelasticity; only the lower triangle is
 //!   read. It tries Cholesky LL^T first (the tangent is positive definite
 //!   away from instabilities, and LL^T is the faster kernel) and falls back to
 //!   LDL^T without pivoting when a pivot is not positive.
-//! * [`SparseLu`]: LU with partial pivoting (COLAMD) for the unsymmetric
-//!   tangents that friction produces; [`SparseLu::single_precision`] keeps
-//!   f32 factors, for a preconditioner (the lagged GMRES of the SPP runs).
+//!
+//! The LU for the unsymmetric tangents that friction produces is
+//! [`super::SparseLu`].
 //!
 //! The symbolic factorization is computed once per pattern; numeric storage
 //! and scratch memory are kept between factorizations. Parallelism is set
@@ -20,7 +20,6 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky,
 };
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use std::sync::Arc;
@@ -174,149 +173,6 @@ impl LinearSolver for SparseCholesky {
     }
 }
 
-/// f32 factors with the matrix values and a right-hand side in f32.
-type SingleLu = (NumericLu<usize, f32>, Vec<f32>, Vec<f32>);
-
-/// Sparse LU with partial pivoting.
-pub struct SparseLu {
-    threads: usize,
-    pattern: Option<Arc<CscPattern>>,
-    symbolic: Option<SymbolicLu<usize>>,
-    numeric: NumericLu<usize, f64>,
-    /// Single-precision factors (a preconditioner needs no more): half the
-    /// memory traffic of the triangular solves and twice the SIMD width.
-    single: Option<SingleLu>,
-    scratch: MemBuffer,
-    factorized: bool,
-}
-
-impl SparseLu {
-    pub fn new(threads: usize) -> Self {
-        SparseLu {
-            threads,
-            pattern: None,
-            symbolic: None,
-            numeric: NumericLu::new(),
-            single: None,
-            scratch: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
-            factorized: false,
-        }
-    }
-
-    /// Factors in single precision and solves through them (for use as a
-    /// preconditioner only: the solution carries f32 round-off).
-    pub fn single_precision(threads: usize) -> Self {
-        let mut lu = Self::new(threads);
-        lu.single = Some((NumericLu::new(), Vec::new(), Vec::new()));
-        lu
-    }
-}
-
-impl LinearSolver for SparseLu {
-    fn name(&self) -> &'static str {
-        "lu"
-    }
-
-    fn analyze(&mut self, pattern: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
-        if self
-            .pattern
-            .as_ref()
-            .is_some_and(|p| Arc::ptr_eq(p, pattern))
-        {
-            return Ok(());
-        }
-        let n = pattern.n;
-        let sym = factorize_symbolic_lu(symbolic(pattern), Default::default())
-            .map_err(|_| LinearSolverError::OutOfMemory { n })?;
-        let par = par(self.threads);
-        let req = sym
-            .factorize_numeric_lu_scratch::<f64>(par, Default::default())
-            .or(sym.solve_in_place_scratch::<f64>(1, par));
-        self.scratch = MemBuffer::try_new(req).map_err(|_| LinearSolverError::OutOfMemory { n })?;
-        self.symbolic = Some(sym);
-        self.pattern = Some(pattern.clone());
-        self.factorized = false;
-        Ok(())
-    }
-
-    fn factorize(&mut self, matrix: &CscMatrix) -> Result<(), LinearSolverError> {
-        self.analyze(&matrix.pattern)?;
-        let sym = self
-            .symbolic
-            .as_ref()
-            .ok_or(LinearSolverError::NotAnalyzed)?;
-        let p = &matrix.pattern;
-        let a = SparseColMatRef::new(symbolic(p), &matrix.values);
-        self.factorized = false;
-        let singular = LinearSolverError::Singular {
-            n: p.n,
-            solver: "lu",
-        };
-        if let Some((numeric, values, _)) = &mut self.single {
-            values.clear();
-            values.extend(matrix.values.iter().map(|&v| v as f32));
-            let a = SparseColMatRef::new(symbolic(p), values.as_slice());
-            sym.factorize_numeric_lu::<f32>(
-                numeric,
-                a,
-                par(self.threads),
-                MemStack::new(&mut self.scratch),
-                Default::default(),
-            )
-            .map_err(|_| singular)?;
-        } else {
-            sym.factorize_numeric_lu::<f64>(
-                &mut self.numeric,
-                a,
-                par(self.threads),
-                MemStack::new(&mut self.scratch),
-                Default::default(),
-            )
-            .map_err(|_| singular)?;
-        }
-        self.factorized = true;
-        Ok(())
-    }
-
-    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
-        let sym = self
-            .symbolic
-            .as_ref()
-            .ok_or(LinearSolverError::NotAnalyzed)?;
-        if !self.factorized {
-            return Err(LinearSolverError::NotAnalyzed);
-        }
-        if let Some((numeric, _, x)) = &mut self.single {
-            x.clear();
-            x.extend(rhs.iter().map(|&v| v as f32));
-            let n = x.len();
-            let lu = faer::sparse::linalg::lu::LuRef::<'_, usize, f32>::new_unchecked(sym, numeric);
-            lu.solve_in_place_with_conj(
-                Conj::No,
-                MatMut::from_column_major_slice_mut(x.as_mut_slice(), n, 1),
-                Par::Seq,
-                MemStack::new(&mut self.scratch),
-            );
-            rhs.iter_mut()
-                .zip(x.iter())
-                .for_each(|(r, &v)| *r = v as f64);
-            return Ok(());
-        }
-        let lu =
-            faer::sparse::linalg::lu::LuRef::<'_, usize, f64>::new_unchecked(sym, &self.numeric);
-        // One right-hand side: the supernodal triangular solves run slower
-        // on two threads than on one (measured, BENCHMARKS.md), so they stay
-        // sequential; the factorization uses `threads`.
-        lu.solve_in_place_with_conj(
-            Conj::No,
-            rhs_mat(rhs),
-            Par::Seq,
-            MemStack::new(&mut self.scratch),
-        );
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::{max_abs_diff, test_tridiagonal};
@@ -335,7 +191,7 @@ mod tests {
     }
 
     #[test]
-    fn ldlt_and_lu_solve_and_reuse_the_symbolic_factorization() {
+    fn cholesky_solves_and_reuses_the_symbolic_factorization() {
         let m = test_tridiagonal(200, 0.0, 2.5);
         for threads in [1, 2] {
             let mut ldlt = SparseCholesky::new(threads);
@@ -345,23 +201,6 @@ mod tests {
             m2.values.iter_mut().for_each(|v| *v *= 3.0);
             check(&mut ldlt, &m2);
         }
-        let mut lu = SparseLu::new(1);
-        check(&mut lu, &test_tridiagonal(200, 0.3, 2.5));
-    }
-
-    #[test]
-    fn single_precision_lu_solves_to_f32_round_off() {
-        let m = test_tridiagonal(200, 0.3, 2.5);
-        let n = m.pattern.n;
-        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-        let mut b = vec![0.0; n];
-        m.mul_vec(&x, &mut b);
-        let mut lu = SparseLu::single_precision(2);
-        lu.factorize(&m).unwrap();
-        lu.solve_in_place(&mut b).unwrap();
-        let err = max_abs_diff(&x, &b);
-        // f32 round-off (6e-8) times a small condition number, not f64's.
-        assert!(err < 1e-5 && err > 1e-12, "error {err:e}");
     }
 
     #[test]
