@@ -44,8 +44,10 @@ pub fn gmres(
         };
     }
     let m = restart.max(1);
-    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]; m + 1];
-    let mut z: Vec<Vec<f64>> = vec![vec![0.0; n]; m];
+    // Basis vectors v_k and z_k = M^-1 v_k, allocated as the iteration
+    // reaches them (most solves take a few iterations of the `restart`).
+    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]];
+    let mut z: Vec<Vec<f64>> = Vec::new();
     let mut w = vec![0.0; n];
     let mut h = vec![vec![0.0; m]; m + 1];
     let (mut cs, mut sn, mut g) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
@@ -75,6 +77,10 @@ pub fn gmres(
         g[0] = beta;
         let mut k_done = 0;
         for k in 0..m {
+            if z.len() == k {
+                z.push(vec![0.0; n]);
+                v.push(vec![0.0; n]);
+            }
             z[k].copy_from_slice(&v[k]);
             precondition(&mut z[k]);
             apply(&z[k], &mut w);
