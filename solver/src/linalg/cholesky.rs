@@ -13,28 +13,16 @@
 //! and scratch memory are kept between factorizations. Parallelism is set
 //! explicitly by the caller through `threads` (1 = sequential).
 
-use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
+use super::{par, symbolic, CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::sparse::SparseColMatRef;
+use faer::{Conj, MatMut, Side};
 use std::sync::Arc;
-
-fn par(threads: usize) -> Par {
-    if threads <= 1 {
-        Par::Seq
-    } else {
-        Par::rayon(threads)
-    }
-}
-
-fn symbolic(p: &CscPattern) -> SymbolicSparseColMatRef<'_, usize> {
-    SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx)
-}
 
 fn rhs_mat(rhs: &mut [f64]) -> MatMut<'_, f64> {
     let n = rhs.len();

@@ -17,7 +17,7 @@
 //! Patterns must be structurally symmetric (the tangents of this crate
 //! are), so A^T has the pattern of A and its values are a gather.
 
-use super::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
+use super::{par, symbolic, CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
 use faer::sparse::linalg::colamd;
@@ -30,7 +30,7 @@ use faer::sparse::linalg::qr::{
     col_etree, col_etree_scratch, column_counts_aat_scratch, column_counts_ata, postorder,
     postorder_scratch,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::sparse::SparseColMatRef;
 use faer::traits::ComplexField;
 use faer::{Conj, MatMut, Par};
 use std::sync::Arc;
@@ -128,18 +128,6 @@ pub struct SparseLu<T: Precision = f64> {
     scratch: MemBuffer,
     factorized: bool,
     pub stats: LuStats,
-}
-
-fn par(threads: usize) -> Par {
-    if threads <= 1 {
-        Par::Seq
-    } else {
-        Par::rayon(threads)
-    }
-}
-
-fn symbolic(p: &CscPattern) -> SymbolicSparseColMatRef<'_, usize> {
-    SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx)
 }
 
 impl SparseLu<f64> {

@@ -102,6 +102,20 @@ impl CscMatrix {
     }
 }
 
+/// faer's parallelism for `threads` threads (1 = sequential).
+fn par(threads: usize) -> faer::Par {
+    if threads <= 1 {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(threads)
+    }
+}
+
+/// A pattern as faer's symbolic matrix view.
+fn symbolic(p: &CscPattern) -> faer::sparse::SymbolicSparseColMatRef<'_, usize> {
+    faer::sparse::SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx)
+}
+
 /// Why a linear solve failed.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum LinearSolverError {
