@@ -163,7 +163,8 @@ impl<T: Precision> SparseLu<T> {
     }
 
     /// Entries of the factors' bound on the analysed pattern.
-    pub fn factor_entries(&self) -> Option<usize> {
+    #[cfg(test)]
+    fn factor_entries(&self) -> Option<usize> {
         self.analysis.as_ref().map(|a| a.entries)
     }
 }

@@ -286,18 +286,14 @@ fn run_in_pool(
         &increments,
         &mut observer,
     )?;
-    let stats = match params.linear_solver {
-        LinearSolverChoice::Lu => None,
-        LinearSolverChoice::LaggedLu => Some(lagged_lu.stats),
-        LinearSolverChoice::LaggedCholesky => Some(lagged_chol.stats),
+    // GMRES counters of the lagged solvers and the LU's analysis counters.
+    let (stats, lu_stats) = match params.linear_solver {
+        LinearSolverChoice::Lu => (None, lu.stats),
+        LinearSolverChoice::LaggedLu => (Some(lagged_lu.stats), lagged_lu.inner().stats),
+        LinearSolverChoice::LaggedCholesky => (Some(lagged_chol.stats), Default::default()),
     };
     run.summary.factorizations = stats.map_or(run.summary.newton_iterations, |s| s.factorizations);
     run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
-    let lu_stats = match params.linear_solver {
-        LinearSolverChoice::Lu => lu.stats,
-        LinearSolverChoice::LaggedLu => lagged_lu.inner().stats,
-        LinearSolverChoice::LaggedCholesky => Default::default(),
-    };
     run.summary.lu_analyses = lu_stats.analyses;
     run.summary.lu_orderings = lu_stats.orderings;
     Ok(run)
