@@ -20,7 +20,7 @@ for s in ${sizes[@]}; do
     walls+=("$wall")
     peak=$(sed -nE 's/peak shear force +([^ ]+) N at u = ([^ ]+) mm/B \1 N at \2 mm/p' "$work/out")
     counts=$(sed -nE 's/^increments ([0-9]+)  Newton iterations ([0-9]+) \(\+ ([0-9]+) in failed attempts\).*/\1 increments, \2 Newton iterations + \3 failed/p' "$work/out")
-    linear=$(sed -nE 's/^factorizations ([0-9]+)  GMRES iterations ([0-9]+)  LU analyses ([0-9]+) \(([0-9]+) new orderings\)/\1 factorizations, \2 GMRES iterations, \3 LU analyses (\4 orderings)/p' "$work/out")
+    linear=$(sed -nE 's/^factorizations ([0-9]+)  GMRES iterations ([0-9]+)  LU analyses ([0-9]+) \(([0-9]+) new orderings\)  floored pivots ([0-9]+)/\1 factorizations, \2 GMRES iterations, \3 LU analyses (\4 orderings), \5 floored pivots/p' "$work/out")
     echo "s = $s run $i: ${wall} s wall, ${user} s user, $((rss / 1024)) MB; $counts; $linear; $peak"
   done
   median=$(printf '%s\n' "${walls[@]}" | sort -g | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}')

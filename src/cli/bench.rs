@@ -6,7 +6,7 @@
 use super::geometry::GeometryArgs;
 use clap::Args;
 use spp_solver::element::solid::Formulation;
-use spp_solver::linalg::{LinearSolver, SparseCholesky, SparseLu};
+use spp_solver::linalg::{LinearSolver, SparseCholesky, SparseLu, SymmetricLu};
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::spp_mesh;
 use spp_solver::nonlinear::IncrementalSystem;
@@ -144,7 +144,25 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             y.copy_from_slice(&r);
             lu32.solve_in_place(&mut y).unwrap()
         });
-        Some([symbolic, reused, numeric, numeric32, solve32])
+        let mut sym_lu = SymmetricLu::new(args.threads);
+        let (sym_symbolic, _) = time(1, || sym_lu.analyze(&k.pattern).unwrap());
+        let (sym_numeric, _) = time(args.repeat, || sym_lu.factorize(&k).unwrap());
+        let mut z = r.clone();
+        let (sym_solve, _) = time(args.repeat.max(5), || {
+            z.copy_from_slice(&r);
+            sym_lu.solve_in_place(&mut z).unwrap()
+        });
+        let diff = z
+            .iter()
+            .zip(&y)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / y.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
+        Some((
+            [symbolic, reused, numeric, numeric32, solve32],
+            [sym_symbolic, sym_numeric, sym_solve],
+            (sym_lu.factor_entries(), diff),
+        ))
     } else {
         None
     };
@@ -176,7 +194,8 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         ms(t_solve)
     );
     println!("faer Llt (high-level){:9.1} ms", ms(t_faer));
-    if let Some([symbolic, reused, numeric, numeric32, solve32]) = lu_times {
+    if let Some(([symbolic, reused, numeric, numeric32, solve32], sym, (entries, diff))) = lu_times
+    {
         println!(
             "symbolic LU          {:9.1} ms (COLAMD; {:.1} ms reusing the ordering)",
             ms(symbolic),
@@ -187,6 +206,12 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             "numeric LU in f32    {:9.1} ms (solve {:.2} ms)",
             ms(numeric32),
             ms(solve32)
+        );
+        println!(
+            "symmetric-structure LU (f32, no row exchanges): symbolic {:.1} ms, numeric {:.1} ms, solve {:.2} ms; {entries} factor entries; max difference from the f32 LU's solution {diff:.1e} (relative)",
+            ms(sym[0]),
+            ms(sym[1]),
+            ms(sym[2])
         );
     }
     println!("one Newton iteration {:9.1} ms", ms(iteration));

@@ -101,8 +101,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         s.driver_work, s.damping_energy
     );
     println!(
-        "factorizations {}  GMRES iterations {}  LU analyses {} ({} new orderings)",
-        s.factorizations, s.gmres_iterations, s.lu_analyses, s.lu_orderings
+        "factorizations {}  GMRES iterations {}  LU analyses {} ({} new orderings)  floored pivots {}",
+        s.factorizations, s.gmres_iterations, s.lu_analyses, s.lu_orderings, s.floored_pivots
     );
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());
     if let Some(p) = &args.out {

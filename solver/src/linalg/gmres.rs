@@ -19,8 +19,19 @@ pub struct GmresOutcome {
     pub converged: bool,
 }
 
+/// Dot product in four lanes (the compiler does not reorder a float sum,
+/// so one accumulator would serialize on the add's latency).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// GMRES(restart) from x = 0; `x` receives the solution.
@@ -86,16 +97,17 @@ pub fn gmres(
             apply(&z[k], &mut w);
             // Modified Gram-Schmidt.
             for j in 0..=k {
-                h[j][k] = dot(&w, &v[j]);
-                for i in 0..n {
-                    w[i] -= h[j][k] * v[j][i];
-                }
+                let hjk = dot(&w, &v[j]);
+                h[j][k] = hjk;
+                w.iter_mut().zip(&v[j]).for_each(|(wi, vi)| *wi -= hjk * vi);
             }
             h[k + 1][k] = dot(&w, &w).sqrt();
             if h[k + 1][k] > 0.0 {
-                for i in 0..n {
-                    v[k + 1][i] = w[i] / h[k + 1][k];
-                }
+                let inv = 1.0 / h[k + 1][k];
+                v[k + 1]
+                    .iter_mut()
+                    .zip(&w)
+                    .for_each(|(vi, wi)| *vi = wi * inv);
             }
             for j in 0..k {
                 let t = cs[j] * h[j][k] + sn[j] * h[j + 1][k];
@@ -124,10 +136,8 @@ pub fn gmres(
             let s: f64 = (i + 1..k_done).map(|j| h[i][j] * y[j]).sum();
             y[i] = (g[i] - s) / h[i][i];
         }
-        for (j, yj) in y.iter().enumerate() {
-            for i in 0..n {
-                x[i] += yj * z[j][i];
-            }
+        for (yj, zj) in y.iter().zip(&z) {
+            x.iter_mut().zip(zj).for_each(|(xi, zi)| *xi += yj * zi);
         }
     }
 }

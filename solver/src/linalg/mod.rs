@@ -9,12 +9,14 @@ mod gmres;
 mod lagged;
 mod lu;
 mod pattern;
+mod symmetric_lu;
 
 pub use cholesky::SparseCholesky;
 pub use gmres::{gmres, GmresOutcome};
 pub use lagged::{LaggedKrylov, LaggedSettings, LaggedStats};
 pub use lu::{LuStats, Precision, SparseLu};
 pub use pattern::CscPattern;
+pub use symmetric_lu::SymmetricLu;
 
 use std::sync::Arc;
 

@@ -54,9 +54,14 @@ pub struct SppParams {
 pub enum LinearSolverChoice {
     /// A fresh sparse LU at every Newton iteration.
     Lu,
-    /// GMRES preconditioned by a reused LU of an earlier tangent.
-    #[default]
+    /// GMRES preconditioned by a reused LU (faer's, with row exchanges) of
+    /// an earlier tangent.
     LaggedLu,
+    /// GMRES preconditioned by a reused LU without row exchanges on the
+    /// symmetric structure ([`crate::linalg::SymmetricLu`]) of an earlier
+    /// tangent.
+    #[default]
+    LaggedSymmetricLu,
     /// GMRES preconditioned by a reused Cholesky factorization of the
     /// symmetric part of an earlier tangent.
     LaggedCholesky,

@@ -9,7 +9,9 @@ use super::record::{ContactPointRecord, IncrementRecord, PointState};
 use super::setup::spp_problem;
 use crate::contact::law::ContactState;
 use crate::contact::resultants;
-use crate::linalg::{LaggedKrylov, LaggedSettings, LinearSolver, SparseCholesky, SparseLu};
+use crate::linalg::{
+    LaggedKrylov, LaggedSettings, LinearSolver, SparseCholesky, SparseLu, SymmetricLu,
+};
 use crate::material::NeoHooke;
 use crate::mesh::MeshError;
 use crate::nonlinear::{
@@ -61,6 +63,9 @@ pub struct SppSummary {
     /// them that computed a new column ordering (LU solvers).
     pub lu_analyses: usize,
     pub lu_orderings: usize,
+    /// Pivots the preconditioner without row exchanges floored (its factors
+    /// are then those of a nearby matrix; GMRES still solves the true one).
+    pub floored_pivots: usize,
     /// Mesh size of the run: nodes and free dofs (equations).
     pub nodes: usize,
     pub free_dofs: usize,
@@ -158,6 +163,23 @@ pub fn run_spp(
     pool.install(|| run_in_pool(params, &mut on_increment))
 }
 
+/// The body (0 bottom, 1 top) of every equation: the two bodies couple
+/// only through contact, which the preconditioner's ordering exploits.
+fn body_of_equations(problem: &Problem<NeoHooke>) -> Vec<u8> {
+    let mesh = &problem.mesh;
+    let mut body = vec![0u8; problem.dofs().n_free()];
+    for (element, &b) in mesh.elements.iter().zip(&mesh.element_body) {
+        for &node in element {
+            for c in 0..3 {
+                if let Some(eq) = problem.dofs().equation(3 * node + c) {
+                    body[eq] = b;
+                }
+            }
+        }
+    }
+    body
+}
+
 fn run_in_pool(
     params: &SppParams,
     on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control
@@ -185,10 +207,15 @@ fn run_in_pool(
         ..LaggedSettings::default()
     };
     let mut lagged_lu = LaggedKrylov::new(SparseLu::single_precision(params.threads), unsymmetric);
+    let mut lagged_sym_lu = LaggedKrylov::new(
+        SymmetricLu::with_parts(params.threads, body_of_equations(&problem)),
+        unsymmetric,
+    );
     let mut lu = SparseLu::new(params.threads);
     let linear: &mut dyn LinearSolver = match params.linear_solver {
         LinearSolverChoice::Lu => &mut lu,
         LinearSolverChoice::LaggedLu => &mut lagged_lu,
+        LinearSolverChoice::LaggedSymmetricLu => &mut lagged_sym_lu,
         LinearSolverChoice::LaggedCholesky => &mut lagged_chol,
     };
     let newton = NewtonSettings {
@@ -290,11 +317,15 @@ fn run_in_pool(
     let (stats, lu_stats) = match params.linear_solver {
         LinearSolverChoice::Lu => (None, lu.stats),
         LinearSolverChoice::LaggedLu => (Some(lagged_lu.stats), lagged_lu.inner().stats),
+        LinearSolverChoice::LaggedSymmetricLu => {
+            (Some(lagged_sym_lu.stats), lagged_sym_lu.inner().stats)
+        }
         LinearSolverChoice::LaggedCholesky => (Some(lagged_chol.stats), Default::default()),
     };
     run.summary.factorizations = stats.map_or(run.summary.newton_iterations, |s| s.factorizations);
     run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
     run.summary.lu_analyses = lu_stats.analyses;
     run.summary.lu_orderings = lu_stats.orderings;
+    run.summary.floored_pivots = lagged_sym_lu.inner().perturbed_pivots;
     Ok(run)
 }
