@@ -8,16 +8,22 @@
 //! instabilities (and the inertia term M/dt^2 in the snap), so elimination
 //! in a symmetric fill-reducing order needs no row exchanges: L (unit lower)
 //! and U share the structure of a supernodal Cholesky factor, from faer's
-//! symbolic Cholesky. On the s = 0.3 SPP tangent that is about as many
-//! entries as faer's LU, but the factorization is cheaper, and the
-//! elimination tree splits into independent subtrees, so the factorization
-//! and the triangular solves both run on two threads (`structure.rs`).
+//! symbolic Cholesky. In an AMD order that is about as many entries as
+//! faer's LU on the s = 0.3 SPP tangent, but the factorization is cheaper,
+//! and the elimination tree splits into independent subtrees, so the
+//! factorization and the triangular solves both run on two threads
+//! (`structure.rs`). Without parts the order is METIS's nested dissection
+//! of the whole pattern.
 //!
 //! The split is only as good as the tree. AMD on two bodies in contact puts
 //! a third of the factor in the supernodes above the subtrees, which run on
 //! one thread; given the body of each unknown ([`SymmetricLu::with_parts`]),
-//! the order is AMD within each body with the unknowns of one body coupled
-//! to the other (a few hundred) last, and the top shrinks to them.
+//! the order eliminates each body on its own, with the unknowns of one body
+//! coupled to the other (a few hundred) last, and the top shrinks to them.
+//! Within each body the order is METIS's nested dissection (`metis-sys`,
+//! built from its vendored C source), which on the s = 0.3 SPP mesh leaves
+//! 29% fewer factor entries than AMD (18.4 M against 25.8 M): the solves read
+//! that much less, and the factorization does fewer operations still.
 //!
 //! A pivot smaller than `PIVOT_FLOOR` times the largest entry of its column
 //! in A is replaced by that floor (static pivoting) and counted in
@@ -100,8 +106,8 @@ impl SymmetricLu {
     }
 
     /// For unknowns in two parts (`parts[i]` 0 or 1, such as two bodies)
-    /// coupled only by few entries (contact): on two threads or more the
-    /// ordering eliminates each part on a thread of its own and the
+    /// coupled only by few entries (contact): the ordering eliminates each
+    /// part on its own (on a thread of its own when there are two) and the
     /// unknowns of part 1 coupled to part 0 last (see `two_part_order`).
     pub fn with_parts(threads: usize, parts: Vec<u8>) -> Self {
         SymmetricLu {
@@ -111,7 +117,7 @@ impl SymmetricLu {
     }
 
     /// A fresh fill-reducing order for `pattern`: by parts when they are
-    /// known and there are threads to split over, AMD otherwise.
+    /// known, nested dissection of the whole pattern otherwise.
     fn fresh_structure(
         &mut self,
         pattern: &Arc<CscPattern>,
@@ -120,15 +126,16 @@ impl SymmetricLu {
         self.classes = self
             .parts
             .as_ref()
-            .filter(|p| p.len() == pattern.n && self.threads > 1)
+            .filter(|p| p.len() == pattern.n)
             .map(|parts| structure::classes(pattern, parts));
-        let st = match &self.classes {
-            Some(classes) => {
-                let fwd = structure::two_part_order(pattern, classes)?;
-                Structure::analyze(pattern, Some(&fwd), Some(classes), self.threads)?
+        let fwd = match &self.classes {
+            Some(classes) => structure::two_part_order(pattern, classes)?,
+            None => {
+                let all: Vec<usize> = (0..pattern.n).collect();
+                structure::dissection_of_subgraph(pattern, &all)?
             }
-            None => Structure::analyze(pattern, None, None, self.threads)?,
         };
+        let st = Structure::analyze(pattern, &fwd, self.classes.as_deref(), self.threads)?;
         self.ordering = Some((st.fwd.clone(), st.len_values()));
         Ok(st)
     }
@@ -200,7 +207,7 @@ impl LinearSolver for SymmetricLu {
             .as_ref()
             .filter(|o| o.0.len() == n && self.separates(pattern))
         {
-            let st = Structure::analyze(pattern, Some(fwd), self.classes.as_deref(), self.threads)?;
+            let st = Structure::analyze(pattern, fwd, self.classes.as_deref(), self.threads)?;
             if st.len_values() as f64 <= REORDER_FILL * *entries as f64 {
                 kept = Some(st);
             }

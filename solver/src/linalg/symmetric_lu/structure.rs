@@ -86,12 +86,13 @@ impl Structure {
     }
 
     /// The structure of pattern `p` in the fill-reducing order `ordering`
-    /// (AMD when None), split for `threads` threads; supernodes are cut
+    /// (new unknown i is unknown ordering[i]; faer may postorder it), split
+    /// for `threads` threads; supernodes are cut
     /// where the order passes from one class of `classes` (per unknown of
     /// A, when given) to the next.
     pub fn analyze(
         p: &Arc<CscPattern>,
-        ordering: Option<&[usize]>,
+        ordering: &[usize],
         classes: Option<&[u8]>,
         threads: usize,
     ) -> Result<Self, LinearSolverError> {
@@ -132,8 +133,9 @@ pub(super) fn classes(p: &CscPattern, parts: &[u8]) -> Vec<u8> {
 }
 
 /// A fill-reducing order for unknowns in two parts coupled by few entries
-/// (two bodies in contact), by `classes`: AMD within part 0, AMD within part
-/// 1 without the separator, then AMD within the separator. Parts 0 and 1
+/// (two bodies in contact), by `classes`: nested dissection (METIS) within
+/// part 0, then within part 1 without the separator, then AMD within the
+/// separator. Parts 0 and 1
 /// without the separator are then independent subtrees of the elimination
 /// tree, which `split_in_two` gives one thread each.
 pub(super) fn two_part_order(
@@ -144,9 +146,72 @@ pub(super) fn two_part_order(
     let mut fwd = Vec::with_capacity(n);
     for g in 0..3u8 {
         let members: Vec<usize> = (0..n).filter(|&c| class[c] == g).collect();
-        fwd.extend(amd_of_subgraph(p, &members)?);
+        if g < 2 {
+            fwd.extend(dissection_of_subgraph(p, &members)?);
+        } else {
+            fwd.extend(amd_of_subgraph(p, &members)?);
+        }
     }
     Ok(fwd)
+}
+
+/// The pattern of the subgraph `members` (ascending) induces, in local
+/// indices (which ascend with the global ones, so columns stay sorted),
+/// without its diagonal when `diagonal` is false.
+fn induced(p: &CscPattern, members: &[usize], diagonal: bool) -> (Vec<usize>, Vec<usize>) {
+    let mut local = vec![usize::MAX; p.n];
+    for (i, &c) in members.iter().enumerate() {
+        local[c] = i;
+    }
+    let mut col_ptr = vec![0];
+    let mut row_idx = Vec::new();
+    for (i, &c) in members.iter().enumerate() {
+        row_idx.extend(
+            p.row_idx[p.col_ptr[c]..p.col_ptr[c + 1]]
+                .iter()
+                .map(|&r| local[r])
+                .filter(|&r| r != usize::MAX && (diagonal || r != i)),
+        );
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
+}
+
+/// `members` (ascending) in METIS's nested-dissection order of the subgraph
+/// they induce.
+pub(super) fn dissection_of_subgraph(
+    p: &CscPattern,
+    members: &[usize],
+) -> Result<Vec<usize>, LinearSolverError> {
+    let m = members.len();
+    if m == 0 {
+        return Ok(Vec::new());
+    }
+    let (col_ptr, row_idx) = induced(p, members, false);
+    let to_idx = |v: &[usize]| -> Vec<metis_sys::idx_t> {
+        v.iter().map(|&x| x as metis_sys::idx_t).collect()
+    };
+    let (mut xadj, mut adjncy) = (to_idx(&col_ptr), to_idx(&row_idx));
+    let mut nvtxs = m as metis_sys::idx_t;
+    let (mut perm, mut iperm) = (vec![0; m], vec![0; m]);
+    // SAFETY: xadj (m + 1 entries) and adjncy (xadj[m] entries, all in
+    // 0..m, no self loops) are a valid CSR graph; perm and iperm hold m
+    // entries; null vertex weights and options select METIS's defaults.
+    let status = unsafe {
+        metis_sys::METIS_NodeND(
+            &mut nvtxs,
+            xadj.as_mut_ptr(),
+            adjncy.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            perm.as_mut_ptr(),
+            iperm.as_mut_ptr(),
+        )
+    };
+    if status != metis_sys::rstatus_et_METIS_OK {
+        return Err(LinearSolverError::OutOfMemory { n: p.n });
+    }
+    Ok(perm.iter().map(|&i| members[i as usize]).collect())
 }
 
 /// `members` (ascending) in AMD order of the subgraph they induce.
@@ -158,22 +223,7 @@ fn amd_of_subgraph(p: &CscPattern, members: &[usize]) -> Result<Vec<usize>, Line
         return Ok(Vec::new());
     }
     let oom = LinearSolverError::OutOfMemory { n: p.n };
-    let mut local = vec![usize::MAX; p.n];
-    for (i, &c) in members.iter().enumerate() {
-        local[c] = i;
-    }
-    // The induced pattern: local indices ascend with global ones, so its
-    // columns stay sorted.
-    let mut col_ptr = vec![0];
-    let mut row_idx = Vec::new();
-    for &c in members {
-        row_idx.extend(
-            p.row_idx[p.col_ptr[c]..p.col_ptr[c + 1]]
-                .iter()
-                .filter_map(|&r| (local[r] != usize::MAX).then_some(local[r])),
-        );
-        col_ptr.push(row_idx.len());
-    }
+    let (col_ptr, row_idx) = induced(p, members, true);
     let sub = faer::sparse::SymbolicSparseColMatRef::new_checked(m, m, &col_ptr, None, &row_idx);
     let (mut perm, mut inv) = (vec![0usize; m], vec![0usize; m]);
     let mut mem =
@@ -206,25 +256,18 @@ impl Supernodes {
         &self.rows[self.rows_ptr[s]..self.rows_ptr[s + 1]]
     }
 
-    fn of(p: &CscPattern, ordering: Option<&[usize]>) -> Result<Self, LinearSolverError> {
+    fn of(p: &CscPattern, fwd: &[usize]) -> Result<Self, LinearSolverError> {
         let n = p.n;
         let oom = LinearSolverError::OutOfMemory { n };
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let inv: Vec<usize>;
-        let ord = match ordering {
-            Some(fwd) => {
-                let mut i = vec![0; n];
-                for (k, &f) in fwd.iter().enumerate() {
-                    i[f] = k;
-                }
-                inv = i;
-                SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n))
-            }
-            None => SymmetricOrdering::Amd,
-        };
+        let mut inv = vec![0; n];
+        for (k, &f) in fwd.iter().enumerate() {
+            inv[f] = k;
+        }
+        let ord = SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n));
         let sym =
             factorize_symbolic_cholesky(symbolic(p), Side::Lower, ord, params).map_err(|_| oom)?;
         let fwd: Vec<usize> = match sym.perm() {
