@@ -326,6 +326,6 @@ fn run_in_pool(
     run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
     run.summary.lu_analyses = lu_stats.analyses;
     run.summary.lu_orderings = lu_stats.orderings;
-    run.summary.floored_pivots = lagged_sym_lu.inner().perturbed_pivots;
+    run.summary.floored_pivots = lagged_sym_lu.inner().floored_pivots;
     Ok(run)
 }

@@ -13,7 +13,7 @@
 //! and the elimination tree splits into independent subtrees, so the
 //! factorization and the triangular solves both run on two threads
 //! (`structure.rs`). Without parts the order is METIS's nested dissection
-//! of the whole pattern.
+//! of the whole pattern (`ordering.rs`).
 //!
 //! The split is only as good as the tree. AMD on two bodies in contact puts
 //! a third of the factor in the supernodes above the subtrees, which run on
@@ -27,7 +27,7 @@
 //!
 //! A pivot smaller than `PIVOT_FLOOR` times the largest entry of its column
 //! in A is replaced by that floor (static pivoting) and counted in
-//! [`SymmetricLu::perturbed_pivots`]; the factors are then those of a
+//! [`SymmetricLu::floored_pivots`]; the factors are then those of a
 //! nearby matrix, which a preconditioner may be.
 //!
 //! Storage, per supernode s with k columns and m rows below its diagonal
@@ -42,6 +42,7 @@
 //! its separator still holds every unknown coupled to the other body.
 
 mod numeric;
+mod ordering;
 mod solve;
 mod structure;
 #[cfg(test)]
@@ -83,7 +84,7 @@ pub struct SymmetricLu {
     /// Symbolic analyses (one per new pattern) and fresh orderings.
     pub stats: LuStats,
     /// Pivots replaced by the floor, over all factorizations.
-    pub perturbed_pivots: usize,
+    pub floored_pivots: usize,
 }
 
 impl SymmetricLu {
@@ -101,7 +102,7 @@ impl SymmetricLu {
             tmp: Default::default(),
             factorized: false,
             stats: LuStats::default(),
-            perturbed_pivots: 0,
+            floored_pivots: 0,
         }
     }
 
@@ -127,12 +128,12 @@ impl SymmetricLu {
             .parts
             .as_ref()
             .filter(|p| p.len() == pattern.n)
-            .map(|parts| structure::classes(pattern, parts));
+            .map(|parts| ordering::classes(pattern, parts));
         let fwd = match &self.classes {
-            Some(classes) => structure::two_part_order(pattern, classes)?,
+            Some(classes) => ordering::two_part_order(pattern, classes)?,
             None => {
                 let all: Vec<usize> = (0..pattern.n).collect();
-                structure::dissection_of_subgraph(pattern, &all)?
+                ordering::dissection_of_subgraph(pattern, &all)?
             }
         };
         let st = Structure::analyze(pattern, &fwd, self.classes.as_deref(), self.threads)?;
@@ -145,7 +146,7 @@ impl SymmetricLu {
     fn separates(&self, pattern: &CscPattern) -> bool {
         match (&self.parts, &self.classes) {
             (Some(parts), Some(classes)) if classes.len() == pattern.n => (0..pattern.n)
-                .all(|c| classes[c] == 2 || !structure::on_separator(pattern, parts, c)),
+                .all(|c| classes[c] == 2 || !ordering::on_separator(pattern, parts, c)),
             _ => true,
         }
     }
@@ -250,7 +251,7 @@ impl LinearSolver for SymmetricLu {
             .collect();
         let split = self.split(st);
         let [sa, sb] = &mut self.scratch;
-        let mut perturbed = 0;
+        let mut floored = 0;
         if split {
             // The two groups of subtrees at once, one thread each.
             let (va, rest) = self.factors.split_at_mut(st.group_value(1));
@@ -259,12 +260,12 @@ impl LinearSolver for SymmetricLu {
                 || factor_supernodes(st, va, 0, st.group(0), &floors, 1, sa),
                 || factor_supernodes(st, vb, st.group_value(1), st.group(1), &floors, 1, sb),
             );
-            perturbed += pa + pb;
+            floored += pa + pb;
         } else {
             let all = st.group(0).start..st.group(1).end;
-            perturbed += factor_supernodes(st, &mut self.factors, 0, all, &floors, 1, sa);
+            floored += factor_supernodes(st, &mut self.factors, 0, all, &floors, 1, sa);
         }
-        perturbed += factor_supernodes(
+        floored += factor_supernodes(
             st,
             &mut self.factors,
             0,
@@ -273,7 +274,7 @@ impl LinearSolver for SymmetricLu {
             self.threads,
             sa,
         );
-        self.perturbed_pivots += perturbed;
+        self.floored_pivots += floored;
         self.factorized = true;
         Ok(())
     }

@@ -37,20 +37,20 @@ pub(super) fn factor_supernodes(
     scratch: &mut Scratch,
 ) -> usize {
     scratch.local.resize(st.n(), 0);
-    let mut perturbed = 0;
+    let mut floored = 0;
     for s in supers {
         update_from_descendants(st, values, base, s, threads, scratch);
         let (first, k, m) = st.shape(s);
         let start = st.val_ptr[s] - base;
         let (panel, ut) = values[start..start + (k + m) * k + m * k].split_at_mut((k + m) * k);
         let par = par_for(threads, k * k * (k + m));
-        perturbed += factor_panel(panel, k + m, k, &floors[first..first + k], par);
+        floored += factor_panel(panel, k + m, k, &floors[first..first + k], par);
         // U12 = L11^-1 A12, held transposed.
         let l11 = MatRef::from_column_major_slice(panel, k + m, k).submatrix(0, 0, k, k);
         let u12t = MatMut::from_column_major_slice_mut(ut, m, k);
         solve_unit_lower_triangular_in_place(l11, u12t.transpose_mut(), par);
     }
-    perturbed
+    floored
 }
 
 /// Subtracts from supernode s's panels the products of the supernodes
@@ -158,7 +158,7 @@ pub(super) fn factor_panel(
     floors: &[f32],
     par: Par,
 ) -> usize {
-    let mut perturbed = 0;
+    let mut floored = 0;
     let mut j0 = 0;
     while j0 < k {
         let nb = BLOCK.min(k - j0);
@@ -170,7 +170,7 @@ pub(super) fn factor_panel(
             if p.abs() < floors[j] {
                 p = if p < 0.0 { -floors[j] } else { floors[j] };
                 col[j] = p;
-                perturbed += 1;
+                floored += 1;
             }
             let inv = 1.0 / p;
             col[j + 1..].iter_mut().for_each(|v| *v *= inv);
@@ -204,5 +204,5 @@ pub(super) fn factor_panel(
         }
         j0 += nb;
     }
-    perturbed
+    floored
 }

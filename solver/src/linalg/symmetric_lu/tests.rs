@@ -142,7 +142,7 @@ fn solves_unsymmetric_systems_to_f32_round_off() {
     let m = grid3(18, 0.4);
     let e = relative_error(&mut lu, &m);
     assert!(e < 2e-5, "grid {e:e}");
-    assert_eq!(lu.perturbed_pivots, 0);
+    assert_eq!(lu.floored_pivots, 0);
     assert_eq!(lu.stats.analyses, 2);
     // Refactoring new values on the same pattern: no new analysis, and
     // two threads give the same accuracy.
@@ -188,7 +188,7 @@ fn zero_pivots_are_floored_and_counted() {
     m.values = vec![0.0, 1.0, 1.0, 0.0];
     let mut lu = SymmetricLu::new(1);
     lu.factorize(&m).unwrap();
-    assert_eq!(lu.perturbed_pivots, 1);
+    assert_eq!(lu.floored_pivots, 1);
     let mut b = vec![1.0, 2.0];
     lu.solve_in_place(&mut b).unwrap();
     // The factors are those of [[1e-6, 1], [1, 0]] (x = (2, 1 - 2e-6)),
