@@ -3,6 +3,10 @@
 //! parts coupled by few entries (two bodies in contact) built from them.
 
 use super::super::{CscPattern, LinearSolverError};
+use std::sync::Mutex;
+
+/// Serializes the calls into METIS (see `dissection_of_subgraph`).
+static METIS_CALLS: Mutex<()> = Mutex::new(());
 
 /// Whether unknown c of part 1 is coupled to part 0 (`parts[i]` 0 or 1).
 pub(super) fn on_separator(p: &CscPattern, parts: &[u8], c: usize) -> bool {
@@ -92,6 +96,12 @@ pub(super) fn dissection_of_subgraph(
     let (mut xadj, mut adjncy) = (to_idx(&col_ptr), to_idx(&row_idx));
     let mut nvtxs = m as metis_sys::idx_t;
     let (mut perm, mut iperm) = (vec![0; m], vec![0; m]);
+    // One METIS call at a time in the process: METIS (GKlib) replaces the
+    // SIGABRT and SIGTERM handlers for the length of a call and puts the
+    // saved ones back at its end, so two calls that overlap (two solves in
+    // the service's worker pool) could leave its handler installed, and a
+    // later SIGTERM would jump into a finished call's stack.
+    let _serial = METIS_CALLS.lock().unwrap_or_else(|e| e.into_inner());
     // SAFETY: xadj (m + 1 entries) and adjncy (xadj[m] entries, all in
     // 0..m, no self loops) are a valid CSR graph; perm and iperm hold m
     // entries; null vertex weights and options select METIS's defaults.
