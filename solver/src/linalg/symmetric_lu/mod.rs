@@ -176,6 +176,21 @@ impl SymmetricLu {
     }
 }
 
+/// Runs `a` and `b` at once on the current pool when `split`, one after
+/// the other otherwise (the two subtree groups are independent either way,
+/// so the results are the same).
+fn both<RA: Send, RB: Send>(
+    split: bool,
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    if split {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
 fn rows<T>(own: &mut [f32], start: usize, top: T, top_start: usize) -> Rows<'_, T> {
     Rows {
         own,
@@ -251,20 +266,16 @@ impl LinearSolver for SymmetricLu {
             .collect();
         let split = self.split(st);
         let [sa, sb] = &mut self.scratch;
-        let mut floored = 0;
-        if split {
-            // The two groups of subtrees at once, one thread each.
-            let (va, rest) = self.factors.split_at_mut(st.group_value(1));
-            let vb = &mut rest[..st.group_value(2) - st.group_value(1)];
-            let (pa, pb) = rayon::join(
-                || factor_supernodes(st, va, 0, st.group(0), &floors, 1, sa),
-                || factor_supernodes(st, vb, st.group_value(1), st.group(1), &floors, 1, sb),
-            );
-            floored += pa + pb;
-        } else {
-            let all = st.group(0).start..st.group(1).end;
-            floored += factor_supernodes(st, &mut self.factors, 0, all, &floors, 1, sa);
-        }
+        // The two groups of subtrees (one thread each when split), then the
+        // top.
+        let (va, rest) = self.factors.split_at_mut(st.group_value(1));
+        let vb = &mut rest[..st.group_value(2) - st.group_value(1)];
+        let (pa, pb) = both(
+            split,
+            || factor_supernodes(st, va, 0, st.group(0), &floors, 1, sa),
+            || factor_supernodes(st, vb, st.group_value(1), st.group(1), &floors, 1, sb),
+        );
+        let mut floored = pa + pb;
         floored += factor_supernodes(
             st,
             &mut self.factors,
@@ -298,17 +309,12 @@ impl LinearSolver for SymmetricLu {
             t.clear();
             t.resize(yt.len(), 0.0);
         }
-        let run = |own, start, top| rows(own, start, top, c2);
         // L y = b: the subtree groups (at once when split), then the top.
-        if split {
-            rayon::join(
-                || forward(st, f, st.group(0), run(ya, 0, &mut ta[..]), ma),
-                || forward(st, f, st.group(1), run(yb, c1, &mut tb[..]), mb),
-            );
-        } else {
-            forward(st, f, st.group(0), run(ya, 0, &mut ta[..]), ma);
-            forward(st, f, st.group(1), run(yb, c1, &mut tb[..]), mb);
-        }
+        both(
+            split,
+            || forward(st, f, st.group(0), rows(ya, 0, &mut ta[..], c2), ma),
+            || forward(st, f, st.group(1), rows(yb, c1, &mut tb[..], c2), mb),
+        );
         for ((y, a), b) in yt.iter_mut().zip(ta.iter()).zip(tb.iter()) {
             *y -= a + b;
         }
@@ -316,15 +322,11 @@ impl LinearSolver for SymmetricLu {
         // U x = y: the top, then the subtree groups.
         backward(st, f, st.group(2), rows(&mut *yt, c2, &[][..], c2), ma);
         let yt = &*yt;
-        if split {
-            rayon::join(
-                || backward(st, f, st.group(0), rows(ya, 0, yt, c2), ma),
-                || backward(st, f, st.group(1), rows(yb, c1, yt, c2), mb),
-            );
-        } else {
-            backward(st, f, st.group(0), rows(ya, 0, yt, c2), ma);
-            backward(st, f, st.group(1), rows(yb, c1, yt, c2), mb);
-        }
+        both(
+            split,
+            || backward(st, f, st.group(0), rows(ya, 0, yt, c2), ma),
+            || backward(st, f, st.group(1), rows(yb, c1, yt, c2), mb),
+        );
         for (&yi, &k) in self.rhs.iter().zip(&st.fwd) {
             rhs[k] = yi as f64;
         }
