@@ -78,7 +78,16 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             start.elapsed().as_secs_f64()
         );
         Control::Continue
-    })?;
+    });
+    let s = match s {
+        Ok(s) => s,
+        Err(e) => {
+            if verbose {
+                print_failed_attempts(&e);
+            }
+            return Err(e);
+        }
+    };
     println!(
         "peak shear force   {:.6e} N at u = {:.4} mm",
         s.peak_shear_force, s.u_at_peak_shear
@@ -109,4 +118,16 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         println!("wrote {}", p.display());
     }
     Ok(())
+}
+
+/// The attempts of the increment a failed run could not pass (the driver
+/// reports attempts only with an accepted increment).
+fn print_failed_attempts(e: &anyhow::Error) {
+    use spp_solver::nonlinear::SolveError;
+    use spp_solver::spp::SppError;
+    if let Some(SppError::Solve(SolveError::NoConvergence { attempts, .. })) = e.downcast_ref() {
+        for a in attempts {
+            eprintln!("    failed: {a}");
+        }
+    }
 }

@@ -547,4 +547,6 @@ pub fn max_penetration(assembly: &ContactAssembly) -> f64 {
 }
 
 #[cfg(test)]
+mod segments_rim_tests;
+#[cfg(test)]
 mod tests;

@@ -67,7 +67,14 @@
 //! master facets that face it too (the 1-ring of its assigned facets). A
 //! facet at a rim or edge, where master facets turn away, keeps the plain
 //! Gauss-point treatment, whose single best facet per point does not double
-//! count the two sides of the edge.
+//! count the two sides of the edge. So does a facet with a candidate whose
+//! segments are not consistent ([`CONSISTENT_OUTSIDE`]): a master facet
+//! across the other body's rim, still within 60 degrees of facing but far
+//! off, whose node images reach into a cell although the cell's points do
+//! not project onto it. Cut against it, the traction went to a facet 0.3 mm
+//! away and the tangent was not the residual's derivative (the projection
+//! clamped three facets out); in the sweep the l_x 1, H_c 0.8 run stalled
+//! there in the snap (`segments_rim_tests.rs`).
 
 use rayon::prelude::*;
 
@@ -137,6 +144,16 @@ pub fn plan(
         cands.sort_unstable();
         cands.dedup();
         cands.retain(|&fm| dot(n_s, center_normal(&pair.master, fm as usize)) <= FACING);
+        let xs = pair.slave.facet_coords(fs, x);
+        if !cands.iter().all(|&fm| {
+            consistent(
+                &xs,
+                &pair.master.facet_coords(fm as usize, x),
+                pair.gauss_order,
+            )
+        }) {
+            cands.clear();
+        }
     });
 }
 
@@ -166,6 +183,35 @@ fn image<T: Real>(xs: &[V3<T>; 4], xm: &[V3<T>; 4]) -> Option<Vec<[T; 2]>> {
     Some(image)
 }
 
+/// The rule points of the part of the cell `(lo, hi)` covered by `image`
+/// (a master facet's image on the slave facet): slave natural coordinates
+/// and the natural area (counter-clockwise) of the triangle each belongs
+/// to, three points of weight a third per triangle of the clip polygon's
+/// fan; `None` if they do not overlap.
+fn rule_points<T: Real>(image: &[[T; 2]], lo: [f64; 2], hi: [f64; 2]) -> Option<Vec<([T; 2], T)>> {
+    let poly = clip_to_rect(image, lo, hi);
+    let area = signed_area(&poly).val();
+    if poly.len() < 3 || area.abs() < TINY {
+        return None;
+    }
+    let mut points = Vec::with_capacity(3 * (poly.len() - 2));
+    for k in 1..poly.len() - 1 {
+        let tri = [poly[0], poly[k], poly[k + 1]];
+        // Counter-clockwise area (the image of a facing master facet is
+        // usually clockwise).
+        let a = signed_area(&tri) * area.signum();
+        if a.val().abs() < TINY {
+            continue;
+        }
+        for b in TRIANGLE_RULE {
+            let xi =
+                std::array::from_fn(|i| tri[0][i] * b[0] + tri[1][i] * b[1] + tri[2][i] * b[2]);
+            points.push((xi, a));
+        }
+    }
+    Some(points)
+}
+
 /// Integrals over the part of the cell `(lo, hi)` covered by the image of
 /// the master facet: (integral N_a^s dA, integral N_b^m dA) for the four
 /// slave and the four master nodes; `None` if they do not overlap. `image`
@@ -177,38 +223,52 @@ fn cell_integrals<T: Real>(
     lo: [f64; 2],
     hi: [f64; 2],
 ) -> Option<([T; 4], [T; 4])> {
-    let poly = clip_to_rect(image, lo, hi);
-    let area = signed_area(&poly).val();
-    if poly.len() < 3 || area.abs() < TINY {
-        return None;
-    }
+    let points = rule_points(image, lo, hi)?;
     let xm0 = xm.map(vals);
     let zero = T::cst(0.0);
     let (mut is, mut im) = ([zero; 4], [zero; 4]);
-    for k in 1..poly.len() - 1 {
-        let tri = [poly[0], poly[k], poly[k + 1]];
-        // Counter-clockwise area (the image of a facing master facet is
-        // usually clockwise).
-        let a = signed_area(&tri) * area.signum();
-        if a.val().abs() < TINY {
-            continue;
-        }
-        for b in TRIANGLE_RULE {
-            let xi: [T; 2] =
-                std::array::from_fn(|i| tri[0][i] * b[0] + tri[1][i] * b[1] + tri[2][i] * b[2]);
-            let x_s = facet_point(xs, xi[0], xi[1]);
-            let (_, jac) = facet_normal(xs, xi[0], xi[1]);
-            let pr = project_on_facet(&xm0, vals(x_s), None);
-            let xim = refine_dual(xm, x_s, pr.xi);
-            let w = a * jac * (1.0 / 3.0);
-            let (ns, nm) = (facet_shape(xi[0], xi[1]), facet_shape(xim[0], xim[1]));
-            for c in 0..4 {
-                is[c] = is[c] + ns[c] * w;
-                im[c] = im[c] + nm[c] * w;
-            }
+    for (xi, a) in points {
+        let x_s = facet_point(xs, xi[0], xi[1]);
+        let (_, jac) = facet_normal(xs, xi[0], xi[1]);
+        let pr = project_on_facet(&xm0, vals(x_s), None);
+        let xim = refine_dual(xm, x_s, pr.xi);
+        let w = a * jac * (1.0 / 3.0);
+        let (ns, nm) = (facet_shape(xi[0], xi[1]), facet_shape(xim[0], xim[1]));
+        for c in 0..4 {
+            is[c] = is[c] + ns[c] * w;
+            im[c] = im[c] + nm[c] * w;
         }
     }
     Some((is, im))
+}
+
+/// How far (natural coordinates) a segment's rule point may project off
+/// the segment's master facet: the images of the master nodes on the slave
+/// facet and the projections of slave points on the master facet are each
+/// other's inverse only for close, nearly parallel facets.
+pub const CONSISTENT_OUTSIDE: f64 = 0.25;
+
+/// Whether every segment of slave facet `xs` against master facet `xm`
+/// (over all cells of an `order` x `order` rule) is consistent: each rule
+/// point projects onto `xm` (converged, within [`CONSISTENT_OUTSIDE`]).
+/// Where it is not (a master facet turned away across a rim, whose nodes'
+/// images still reach into the cell), the segment would spread the
+/// traction onto a facet the cell does not face, and the Newton step of
+/// the projection would not have converged, so its derivative (the
+/// tangent) would not be that of the residual.
+fn consistent(xs: &[[f64; 3]; 4], xm: &[[f64; 3]; 4], order: usize) -> bool {
+    let Some(im) = image(xs, xm) else {
+        return true;
+    };
+    (0..order * order).all(|q| {
+        let (lo, hi) = cell(order, q);
+        rule_points(&im, lo, hi).is_none_or(|points| {
+            points.iter().all(|(xi, _)| {
+                let pr = project_on_facet(xm, facet_point(xs, xi[0], xi[1]), None);
+                pr.converged && pr.outside <= CONSISTENT_OUTSIDE
+            })
+        })
+    })
 }
 
 /// The contributions of the Gauss point of `input` (integration point `q` of

@@ -99,6 +99,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                 load_factor: lambda,
                 step,
                 reason: format!("{} increments reached", settings.max_increments),
+                attempts: Vec::new(),
             });
         }
         let target = (lambda + step).min(1.0);
@@ -196,6 +197,7 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
                     load_factor: lambda,
                     step,
                     reason: last_failure,
+                    attempts: failures,
                 });
             }
             continue;

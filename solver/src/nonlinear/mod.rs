@@ -151,6 +151,9 @@ pub enum SolveError {
         load_factor: f64,
         step: f64,
         reason: String,
+        /// Why each attempt at the last increment failed (for diagnosis:
+        /// not part of the message).
+        attempts: Vec<String>,
     },
     #[error("cancelled by the observer at load factor {load_factor:.6}")]
     Cancelled { load_factor: f64 },
