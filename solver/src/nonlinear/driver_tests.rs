@@ -5,7 +5,8 @@
 
 use super::driver::{solve_incrementally, IncrementSettings};
 use super::{
-    Control, EvaluationError, IncrementReport, IncrementalSystem, NewtonSettings, StaticSolution,
+    Control, EvaluationError, IncrementReport, IncrementalSystem, NewtonSettings, SolveError,
+    StaticSolution,
 };
 use crate::linalg::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use std::sync::Arc;
@@ -263,4 +264,47 @@ fn failed_passes_do_not_hold_back_the_step() {
         }
     }
     assert!(grown >= 1);
+}
+
+// A run that cannot pass an increment returns, with its error, why each
+// attempt at that increment failed (the reports of accepted increments
+// never see those): one per predictor and step, the last one the reason.
+#[test]
+fn a_failed_run_returns_the_attempts_of_its_last_increment() {
+    let s = IncrementSettings {
+        min_step: 1e-3,
+        ..settings()
+    };
+    let newton = NewtonSettings {
+        stagnation_iterations: 5,
+        ..NewtonSettings::default()
+    };
+    let mut toy = Toy::new(Trouble::FailingPass);
+    let mut all = |_: &Toy, _: &[f64], _: &IncrementReport| Control::Continue;
+    let err = solve_incrementally(&mut toy, &mut Scalar(1.0), vec![0.0], &newton, &s, &mut all)
+        .expect_err("no increment passes the window");
+    let SolveError::NoConvergence {
+        load_factor,
+        step,
+        reason,
+        attempts,
+    } = err
+    else {
+        panic!("{err:?}");
+    };
+    assert!(
+        load_factor < toy.window.0 && step < s.min_step,
+        "{load_factor} {step}"
+    );
+    // Steps from at most max_step down to below min_step, cut by 4 each time.
+    let levels = (s.max_step / s.min_step).log(4.0).ceil() as usize;
+    assert!(
+        attempts.len() >= 2 && attempts.len() <= 2 * levels,
+        "{attempts:?}"
+    );
+    assert!(
+        attempts.iter().all(|a| a.starts_with("lambda 0.")),
+        "{attempts:?}"
+    );
+    assert!(attempts.last().unwrap().contains(&reason));
 }
