@@ -515,6 +515,7 @@ mod fd_tests {
     use super::*;
     use crate::contact::kernel::PointHistory;
     use crate::contact::law::InterfaceLaw;
+    use crate::contact::tests::assemble_contributions;
 
     // One Gauss point's cell spread over two master facets (flat, tilted
     // slave): the 12-node contribution against central differences (h =
@@ -597,20 +598,7 @@ mod fd_tests {
         let base = eval(&x);
         assert_eq!(base.len(), 2, "the cell overlaps both master facets");
         let n = 3 * x.len();
-        let dense = |cs: &[PointContribution]| {
-            let (mut r, mut k) = (vec![0.0; n], vec![0.0; n * n]);
-            for c in cs {
-                let nd = 3 * c.n_nodes;
-                for a in 0..nd {
-                    let ga = 3 * c.nodes[a / 3] + a % 3;
-                    r[ga] += c.residual[a];
-                    for b in 0..nd {
-                        k[ga * n + 3 * c.nodes[b / 3] + b % 3] += c.tangent_entry(a, b);
-                    }
-                }
-            }
-            (r, k)
-        };
+        let dense = |cs: &[PointContribution]| assemble_contributions(cs, n);
         let (_, k) = dense(&base);
         let h = 1e-7;
         let (mut num, mut den) = (0.0, 0.0);

@@ -13,6 +13,7 @@
 use super::law::{ContactState, InterfaceLaw};
 use super::search::SearchParams;
 use super::surface::ContactSurface;
+use super::tests::assemble_contributions;
 use super::*;
 
 /// Current coordinates (mm), nodes of the original mesh in ascending order.
@@ -86,23 +87,6 @@ fn params() -> ContactParams {
 /// The facet of the upper pillar's tip face turned away across its rim.
 const TURNED_AWAY: usize = 7;
 
-/// Dense residual and tangent of the pair's contributions over all nodes.
-fn assembled(assembly: &ContactAssembly, n_nodes: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = 3 * n_nodes;
-    let (mut r, mut k) = (vec![0.0; n], vec![0.0; n * n]);
-    for c in &assembly.contributions {
-        let nd = 3 * c.n_nodes;
-        for a in 0..nd {
-            let ga = 3 * c.nodes[a / 3] + a % 3;
-            r[ga] += c.residual[a];
-            for b in 0..nd {
-                k[ga * n + 3 * c.nodes[b / 3] + b % 3] += c.tangent_entry(a, b);
-            }
-        }
-    }
-    (r, k)
-}
-
 // With the facet assignment and segment plan of this state (search and plan
 // as the SPP run makes them) and anchors that put the points in slip, the
 // contact tangent is the derivative of the contact residual (central
@@ -143,7 +127,7 @@ fn the_segment_plan_over_a_rim_keeps_the_tangent_exact() {
             .collect::<Vec<_>>()
     );
     assert_eq!(states[2], ContactState::Slip, "the point of the run slips");
-    let (r, k) = assembled(&base, x.len());
+    let (r, k) = assemble_contributions(&base.contributions, 3 * x.len());
     for &a in &pair.master.faces[TURNED_AWAY] {
         for i in 0..3 {
             assert_eq!(r[3 * a + i], 0.0, "force on the facet turned away");
@@ -155,9 +139,9 @@ fn the_segment_plan_over_a_rim_keeps_the_tangent_exact() {
     for j in 0..n {
         let mut xp = x.clone();
         xp[j / 3][j % 3] += h;
-        let rp = assembled(&eval(&xp), x.len()).0;
+        let rp = assemble_contributions(&eval(&xp).contributions, 3 * x.len()).0;
         xp[j / 3][j % 3] -= 2.0 * h;
-        let rm = assembled(&eval(&xp), x.len()).0;
+        let rm = assemble_contributions(&eval(&xp).contributions, 3 * x.len()).0;
         for i in 0..n {
             let fd = (rp[i] - rm[i]) / (2.0 * h);
             num += (fd - k[i * n + j]).powi(2);

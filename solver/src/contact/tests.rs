@@ -253,8 +253,16 @@ fn commit_moves_slipping_anchors_to_the_elastic_limit() {
 
 /// Dense global residual and tangent of a pair (test helper).
 fn assemble(asm: &ContactAssembly, n_dofs: usize) -> (Vec<f64>, Vec<f64>) {
+    assemble_contributions(&asm.contributions, n_dofs)
+}
+
+/// Dense global residual and tangent of contributions (test helper).
+pub(super) fn assemble_contributions(
+    contributions: &[PointContribution],
+    n_dofs: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let (mut r, mut k) = (vec![0.0; n_dofs], vec![0.0; n_dofs * n_dofs]);
-    for c in &asm.contributions {
+    for c in contributions {
         let nd = 3 * c.n_nodes;
         for a in 0..nd {
             let ga = 3 * c.nodes[a / 3] + a % 3;
