@@ -515,7 +515,7 @@ mod fd_tests {
     use super::*;
     use crate::contact::kernel::PointHistory;
     use crate::contact::law::InterfaceLaw;
-    use crate::contact::tests::assemble_contributions;
+    use crate::contact::tests::{assemble_contributions, central_difference_error};
 
     // One Gauss point's cell spread over two master facets (flat, tilted
     // slave): the 12-node contribution against central differences (h =
@@ -598,23 +598,8 @@ mod fd_tests {
         let base = eval(&x);
         assert_eq!(base.len(), 2, "the cell overlaps both master facets");
         let n = 3 * x.len();
-        let dense = |cs: &[PointContribution]| assemble_contributions(cs, n);
-        let (_, k) = dense(&base);
-        let h = 1e-7;
-        let (mut num, mut den) = (0.0, 0.0);
-        for j in 0..n {
-            let mut xp = x.clone();
-            xp[j / 3][j % 3] += h;
-            let rp = dense(&eval(&xp)).0;
-            xp[j / 3][j % 3] -= 2.0 * h;
-            let rm = dense(&eval(&xp)).0;
-            for i in 0..n {
-                let fd = (rp[i] - rm[i]) / (2.0 * h);
-                num += (fd - k[i * n + j]).powi(2);
-                den += k[i * n + j].powi(2);
-            }
-        }
-        let e = (num / den).sqrt();
+        let (_, k) = assemble_contributions(&base, n);
+        let e = central_difference_error(&x, &k, 1e-7, |xp| assemble_contributions(&eval(xp), n).0);
         eprintln!("cell contribution: tangent error {e:.2e}");
         assert!(e < 1e-6, "{e}");
     }

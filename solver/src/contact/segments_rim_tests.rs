@@ -13,7 +13,7 @@
 use super::law::{ContactState, InterfaceLaw};
 use super::search::SearchParams;
 use super::surface::ContactSurface;
-use super::tests::assemble_contributions;
+use super::tests::{assemble_contributions, central_difference_error};
 use super::*;
 
 /// Current coordinates (mm), nodes of the original mesh in ascending order.
@@ -133,22 +133,9 @@ fn the_segment_plan_over_a_rim_keeps_the_tangent_exact() {
             assert_eq!(r[3 * a + i], 0.0, "force on the facet turned away");
         }
     }
-    let n = 3 * x.len();
-    let h = 1e-7;
-    let (mut num, mut den) = (0.0, 0.0);
-    for j in 0..n {
-        let mut xp = x.clone();
-        xp[j / 3][j % 3] += h;
-        let rp = assemble_contributions(&eval(&xp).contributions, 3 * x.len()).0;
-        xp[j / 3][j % 3] -= 2.0 * h;
-        let rm = assemble_contributions(&eval(&xp).contributions, 3 * x.len()).0;
-        for i in 0..n {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            num += (fd - k[i * n + j]).powi(2);
-            den += k[i * n + j].powi(2);
-        }
-    }
-    let e = (num / den).sqrt();
+    let e = central_difference_error(&x, &k, 1e-7, |xp| {
+        assemble_contributions(&eval(xp).contributions, 3 * x.len()).0
+    });
     eprintln!("segment plan over a rim: tangent error {e:.2e}");
     assert!(e < 1e-6, "tangent error {e:.2e}");
 }

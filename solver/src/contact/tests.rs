@@ -276,6 +276,32 @@ pub(super) fn assemble_contributions(
     (r, k)
 }
 
+/// Relative Frobenius error of the dense tangent `k` (n x n, n = 3 x the
+/// nodes of `x`) against central differences with step `h` of `residual`,
+/// the dense residual as a function of the positions (test helper).
+pub(super) fn central_difference_error(
+    x: &[[f64; 3]],
+    k: &[f64],
+    h: f64,
+    mut residual: impl FnMut(&[[f64; 3]]) -> Vec<f64>,
+) -> f64 {
+    let n = 3 * x.len();
+    let (mut num, mut den) = (0.0, 0.0);
+    for j in 0..n {
+        let mut xp = x.to_vec();
+        xp[j / 3][j % 3] += h;
+        let rp = residual(&xp);
+        xp[j / 3][j % 3] -= 2.0 * h;
+        let rm = residual(&xp);
+        for i in 0..n {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            num += (fd - k[i * n + j]).powi(2);
+            den += k[i * n + j].powi(2);
+        }
+    }
+    (num / den).sqrt()
+}
+
 // Global consistency: a curved slave patch pressed into a faceted cylinder,
 // committed, then slid 0.05 mm along the axis (stick and slip mixed). The
 // assembled tangent matches central differences (h = 1e-7) of the
@@ -321,29 +347,16 @@ fn cylinder_tangent_error(integration: Integration) -> f64 {
     assert!(n_stick > 0 && n_slip > 0, "stick {n_stick}, slip {n_slip}");
     let n = 3 * x.len();
     let (_, k) = assemble(&asm, n);
-    let h = 1e-7;
-    let (mut num, mut den) = (0.0, 0.0);
     let mut tmp = ContactAssembly::default();
-    for j in 0..n {
-        let mut rr = [vec![], vec![]];
-        for (s, out) in [h, -h].into_iter().zip(rr.iter_mut()) {
-            let mut xp = x.clone();
-            xp[j / 3][j % 3] += s;
-            evaluate_assigned(&pair, &xp, &states, &prm, &assignment, &plan, &mut tmp);
-            assert!(tmp
-                .points
-                .iter()
-                .map(|p| p.output.state)
-                .eq(st.iter().copied()));
-            *out = assemble(&tmp, n).0;
-        }
-        for i in 0..n {
-            let fd = (rr[0][i] - rr[1][i]) / (2.0 * h);
-            num += (fd - k[i * n + j]).powi(2);
-            den += k[i * n + j].powi(2);
-        }
-    }
-    let e = (num / den).sqrt();
+    let e = central_difference_error(&x, &k, 1e-7, |xp| {
+        evaluate_assigned(&pair, xp, &states, &prm, &assignment, &plan, &mut tmp);
+        assert!(tmp
+            .points
+            .iter()
+            .map(|p| p.output.state)
+            .eq(st.iter().copied()));
+        assemble(&tmp, n).0
+    });
     let segs = asm.contributions.len();
     println!(
         "cylinder, {integration:?}: stick {n_stick} slip {n_slip}, {segs} contributions, \
