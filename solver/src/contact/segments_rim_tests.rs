@@ -118,15 +118,11 @@ fn the_segment_plan_over_a_rim_keeps_the_tangent_exact() {
         out
     };
     let base = eval(&x);
-    let states: Vec<_> = base.points.iter().map(|p| p.output.state).collect();
-    eprintln!(
-        "assigned {:?}, states {states:?}",
-        assignment
-            .iter()
-            .map(|a| a.map(|a| a.0))
-            .collect::<Vec<_>>()
+    assert_eq!(
+        base.points[2].output.state,
+        ContactState::Slip,
+        "the point of the run slips"
     );
-    assert_eq!(states[2], ContactState::Slip, "the point of the run slips");
     let (r, k) = assemble_contributions(&base.contributions, 3 * x.len());
     for &a in &pair.master.faces[TURNED_AWAY] {
         for i in 0..3 {
