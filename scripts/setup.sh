@@ -22,3 +22,15 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust (rustup) first" >&2; exit 1; }
+
+# .cargo/config.toml builds for x86-64-v3 (AVX2, FMA, BMI2): a CPU without
+# them would stop the programs with an illegal instruction. Say so here.
+if [ "$(uname -m)" = x86_64 ] && [ -z "${RUSTFLAGS+set}" ]; then
+  for flag in avx2 fma bmi2; do
+    grep -qw "$flag" /proc/cpuinfo || {
+      echo "setup: this CPU lacks $flag, which the x86-64-v3 build of .cargo/config.toml needs;" \
+        "build portably with RUSTFLAGS=\"\" (results are the same, about 8% slower)" >&2
+      exit 1
+    }
+  done
+fi

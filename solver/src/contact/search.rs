@@ -15,6 +15,12 @@
 //! way as the slave surface (n_s . n_m <= `max_normal_alignment`). The best
 //! valid facet has the smallest |g_N|; near-ties (1e-12 relative) go to the
 //! projection that lies less outside its facet, then to the lower index.
+//!
+//! A candidate is projected only if the point lies within its reach: a
+//! point of a bilinear facet at (xi, eta) with |xi|, |eta| <= 1 + t lies
+//! within (1 + t)^2 r of the nodes' centroid (r the largest node distance
+//! from it; sum |N_a| = max(1, |xi|) max(1, |eta|)), so a point farther than
+//! that plus d has no valid projection on it. Skipping it changes nothing.
 
 use std::collections::HashMap;
 
@@ -56,6 +62,9 @@ pub struct MasterGrid {
     cell: f64,
     search_distance: f64,
     buckets: HashMap<[i64; 3], Vec<u32>>,
+    /// Per facet: nodes' centroid and the squared distance from it beyond
+    /// which no point has a valid projection on the facet.
+    reach: Vec<([f64; 3], f64)>,
 }
 
 impl MasterGrid {
@@ -68,8 +77,15 @@ impl MasterGrid {
         let d = params.distance_factor * h;
         let cell = h.max(d);
         let mut buckets: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut reach = Vec::with_capacity(master.n_facets());
+        let stretch = (1.0 + params.edge_tolerance).powi(2);
         for f in 0..master.n_facets() {
             let xf = master.facet_coords(f, x);
+            let c = [0, 1, 2].map(|i| 0.25 * (xf[0][i] + xf[1][i] + xf[2][i] + xf[3][i]));
+            let r = xf.iter().map(|p| norm(sub(*p, c))).fold(0.0, f64::max);
+            // A relative 1e-9 above the bound covers its round-off.
+            let limit = (stretch * r + d) * (1.0 + 1e-9);
+            reach.push((c, limit * limit));
             let mut lo = [f64::INFINITY; 3];
             let mut hi = [f64::NEG_INFINITY; 3];
             for p in &xf {
@@ -91,6 +107,7 @@ impl MasterGrid {
             cell,
             search_distance: d,
             buckets,
+            reach,
         }
     }
 
@@ -113,6 +130,11 @@ impl MasterGrid {
         let mut best: Option<(usize, FacetProjection)> = None;
         for &f in cands {
             let f = f as usize;
+            let (c, limit2) = self.reach[f];
+            let to_c = sub(p, c);
+            if dot(to_c, to_c) > limit2 {
+                continue;
+            }
             let pr = project_on_facet(&master.facet_coords(f, x), p, None);
             let valid = pr.converged
                 && pr.outside <= params.edge_tolerance
@@ -210,6 +232,41 @@ pub(crate) mod tests {
             seen.insert(f);
         }
         assert!(seen.len() > 30, "crossed {} facets", seen.len());
+    }
+
+    // The reach filter only skips facets without a valid projection: on a
+    // randomly perturbed cylinder, 4000 points in a shell around it find the
+    // same facet and projection with and without it, and it does skip
+    // candidates (else it saves nothing).
+    #[test]
+    fn the_reach_filter_changes_no_search_result() {
+        use rand::{Rng, SeedableRng};
+        let (master, mut x) = cylinder(1.5, 3.0, 16, 6);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for p in &mut x {
+            p.iter_mut()
+                .for_each(|v| *v += 0.1 * (rng.random::<f64>() - 0.5));
+        }
+        let params = SearchParams::default();
+        let grid = MasterGrid::build(&master, &x, &params);
+        let mut open = grid.clone();
+        open.reach.iter_mut().for_each(|r| r.1 = f64::INFINITY);
+        let (mut found, mut skipped) = (0, 0);
+        for _ in 0..4000 {
+            let t = 2.0 * PI * rng.random::<f64>();
+            let rp = 1.5 + 1.8 * (rng.random::<f64>() - 0.5);
+            let p = [rp * t.cos(), rp * t.sin(), 3.4 * rng.random::<f64>() - 0.2];
+            let n_s = [-t.cos(), -t.sin(), 0.0];
+            let hit = grid.closest(&master, &x, p, n_s, &params);
+            assert_eq!(hit, open.closest(&master, &x, p, n_s, &params), "at {p:?}");
+            found += usize::from(hit.is_some());
+            for &f in grid.buckets.get(&key(p, grid.cell)).into_iter().flatten() {
+                let (c, limit2) = grid.reach[f as usize];
+                skipped += usize::from(dot(sub(p, c), sub(p, c)) > limit2);
+            }
+        }
+        assert!(found > 1000, "{found} points found a facet");
+        assert!(skipped > 1000, "{skipped} candidates skipped");
     }
 
     // Points far from the surface, or on its back side, find nothing.

@@ -88,6 +88,14 @@ fn deformation_gradient(u: &[[f64; 3]; 8], h: &[[f64; 3]; 8]) -> Mat3 {
 /// Energy, residual (internal force, 24) and optionally the tangent
 /// (24 x 24, row-major) of one hexahedron with reference coordinates `x_ref`
 /// and nodal displacements `u`.
+///
+/// The volumetric part's second derivatives that are quadratic in the
+/// spatial gradients (the pressure stiffness p J (g_a g_b^T - g_b g_a^T),
+/// and for [`Formulation::Displacement`] the pointwise dyad U'' J^2 g_a g_b^T)
+/// are added to the Gauss point's material tangent in reference form,
+/// with g_a,i = Fit_iJ h_a,J:
+///   A_vol[(i,J),(k,L)] = p J (Fit_iJ Fit_kL - Fit_iL Fit_kJ) + U'' J^2 Fit_iJ Fit_kL,
+/// so one product H_a^T A H_b per Gauss point builds the whole block.
 pub fn hex8_internal_force<M: Hyperelastic>(
     material: &M,
     formulation: Formulation,
@@ -101,18 +109,14 @@ pub fn hex8_internal_force<M: Hyperelastic>(
     if let Some(k) = tangent.as_deref_mut() {
         k.fill(0.0);
     }
-    let want_k = tangent.is_some();
-    let mut energy = 0.0;
-    let mut p_iso = Mat3::zeros();
-    let mut a_iso = Tangent9::zeros();
-    // Spatial gradients and J per Gauss point, kept for the volumetric part.
-    let mut gs = [[[0.0; 3]; 8]; 8];
+    // Pass 1: kinematics at the Gauss points (the mean dilatation needs all
+    // of them before any pressure is known).
+    let mut fs = [Mat3::zeros(); 8];
+    let mut fits = [Mat3::zeros(); 8];
     let mut js = [0.0; 8];
     let (mut v_ref, mut v_cur) = (0.0, 0.0);
     for q in 0..8 {
-        let h = &geo.grads[q];
-        let w = geo.weights[q];
-        let f = deformation_gradient(u, h);
+        let f = deformation_gradient(u, &geo.grads[q]);
         let j = f.determinant();
         if j <= 0.0 {
             return Err(InvertedElement {
@@ -120,79 +124,93 @@ pub fn hex8_internal_force<M: Hyperelastic>(
                 det: j,
             });
         }
-        energy += w * material.isochoric(&f, &mut p_iso, want_k.then_some(&mut a_iso));
-        let fit = f.try_inverse().unwrap().transpose();
-        for a in 0..8 {
+        fs[q] = f;
+        fits[q] = f.try_inverse().unwrap().transpose();
+        js[q] = j;
+        v_ref += geo.weights[q];
+        v_cur += geo.weights[q] * j;
+    }
+    let theta = v_cur / v_ref;
+    let mut energy = match formulation {
+        Formulation::MeanDilatation => v_ref * material.volumetric(theta).0,
+        Formulation::Displacement => 0.0,
+    };
+    let (_, p_mean, dp_mean) = material.volumetric(theta);
+    let want_k = tangent.is_some();
+    let mut p_iso = Mat3::zeros();
+    let mut a = Tangent9::zeros();
+    // d_a = sum_q w_q J_q g_a (mean dilatation: the gradient of v).
+    let mut d = [[0.0; 3]; 8];
+    let mut blocks = GaussPointBlocks::default();
+    for q in 0..8 {
+        let h = &geo.grads[q];
+        let w = geo.weights[q];
+        let (j, fit) = (js[q], &fits[q]);
+        energy += w * material.isochoric(&fs[q], &mut p_iso, want_k.then_some(&mut a));
+        // Pressure at this point and U'' J^2 of the pointwise dyad.
+        let (pressure, dyad) = match formulation {
+            Formulation::MeanDilatation => (p_mean, 0.0),
+            Formulation::Displacement => {
+                let (u_vol, p, dp) = material.volumetric(j);
+                energy += w * u_vol;
+                (p, dp * j * j)
+            }
+        };
+        for a_node in 0..8 {
             for i in 0..3 {
                 let mut r = 0.0;
                 let mut g = 0.0;
                 for jj in 0..3 {
-                    r += p_iso[(i, jj)] * h[a][jj];
-                    g += fit[(i, jj)] * h[a][jj];
+                    r += p_iso[(i, jj)] * h[a_node][jj];
+                    g += fit[(i, jj)] * h[a_node][jj];
                 }
-                residual[3 * a + i] += w * r;
-                gs[q][a][i] = g;
+                match formulation {
+                    Formulation::MeanDilatation => {
+                        residual[3 * a_node + i] += w * r;
+                        d[a_node][i] += w * j * g;
+                    }
+                    Formulation::Displacement => {
+                        residual[3 * a_node + i] += w * (r + pressure * j * g);
+                    }
+                }
             }
         }
-        js[q] = j;
-        v_ref += w;
-        v_cur += w * j;
-        if let Some(k) = tangent.as_deref_mut() {
-            // C_b[(i,J)][k] = sum_L A[(i,J),(k,L)] h_b,L ; K_ab[i][k] += w sum_J h_a,J C_b[(i,J)][k]
-            // The element tangent is symmetric (a potential's Hessian): only
-            // the blocks a <= b are accumulated, `mirror_blocks` fills the rest.
-            for b in 0..8 {
-                let mut cb = [[0.0; 3]; 9];
-                for (r, row) in cb.iter_mut().enumerate() {
-                    for (kk, v) in row.iter_mut().enumerate() {
-                        *v = (0..3).map(|l| a_iso[(r, ij(kk, l))] * h[b][l]).sum();
-                    }
-                }
-                for a in 0..=b {
-                    for i in 0..3 {
-                        for kk in 0..3 {
-                            let s: f64 = (0..3).map(|jj| h[a][jj] * cb[ij(i, jj)][kk]).sum();
-                            k[(3 * a + i) * 24 + 3 * b + kk] += w * s;
-                        }
-                    }
-                }
-            }
+        if want_k {
+            add_volumetric_tangent(&mut a, pressure * j, dyad, fit);
+            blocks.add(w, &a, h);
         }
     }
-    match formulation {
-        Formulation::Displacement => {
-            for q in 0..8 {
-                let wj = geo.weights[q] * js[q];
-                let (u_vol, p, dp) = material.volumetric(js[q]);
-                energy += geo.weights[q] * u_vol;
-                add_scaled(residual, p * wj, &gs[q]);
-                if let Some(k) = tangent.as_deref_mut() {
-                    add_dyad(k, dp * wj * js[q], &gs[q]);
-                    add_pressure_stiffness(k, p * wj, &gs[q]);
-                }
-            }
-        }
-        Formulation::MeanDilatation => {
-            let theta = v_cur / v_ref;
-            let (u_vol, p, dp) = material.volumetric(theta);
-            energy += v_ref * u_vol;
-            let mut d = [[0.0; 3]; 8];
-            for q in 0..8 {
-                add_scaled_into(&mut d, geo.weights[q] * js[q], &gs[q]);
-            }
-            add_scaled(residual, p, &d);
-            if let Some(k) = tangent.as_deref_mut() {
-                add_dyad(k, dp / v_ref, &d);
-                for q in 0..8 {
-                    add_pressure_stiffness(k, p * geo.weights[q] * js[q], &gs[q]);
-                }
-            }
+    if let Some(k) = tangent.as_deref_mut() {
+        blocks.write_upper(k);
+    }
+    if formulation == Formulation::MeanDilatation {
+        add_scaled(residual, p_mean, &d);
+        if let Some(k) = tangent.as_deref_mut() {
+            add_dyad(k, dp_mean / v_ref, &d);
         }
     }
     if let Some(k) = tangent {
         mirror_blocks(k);
     }
     Ok(energy)
+}
+
+/// A[(i,J),(k,L)] += pj (Fit_iJ Fit_kL - Fit_iL Fit_kJ) + dyad Fit_iJ Fit_kL:
+/// the second derivative of J times the pressure, and the pointwise
+/// volumetric dyad, in reference form.
+fn add_volumetric_tangent(a: &mut Tangent9, pj: f64, dyad: f64, fit: &Mat3) {
+    for i in 0..3 {
+        for jj in 0..3 {
+            let r = ij(i, jj);
+            let fij = fit[(i, jj)];
+            for k in 0..3 {
+                for l in 0..3 {
+                    a[(r, ij(k, l))] +=
+                        (pj + dyad) * fij * fit[(k, l)] - pj * fit[(i, l)] * fit[(k, jj)];
+                }
+            }
+        }
+    }
 }
 
 /// Mean dilatation theta = v / V of an element (1 in the reference state).
@@ -228,18 +246,73 @@ pub fn hex8_cauchy_stress<M: Hyperelastic>(
     Ok(out)
 }
 
-fn add_scaled(residual: &mut [f64; 24], s: f64, v: &[[f64; 3]; 8]) {
-    for a in 0..8 {
-        for i in 0..3 {
-            residual[3 * a + i] += s * v[a][i];
+/// The sum over Gauss points of w H_a^T A H_b for all node pairs, laid out
+/// [b][k][i][a] so that the innermost loops run over the eight nodes a
+/// (one SIMD vector of f64):
+///   C_b[(i,J)][k] = sum_L w A[(i,J),(k,L)] h_b,L,
+///   K_ab[i][k] += sum_J h_a,J C_b[(i,J)][k].
+struct GaussPointBlocks([[[[f64; 8]; 3]; 3]; 8]);
+
+impl Default for GaussPointBlocks {
+    fn default() -> Self {
+        GaussPointBlocks([[[[0.0; 8]; 3]; 3]; 8])
+    }
+}
+
+impl GaussPointBlocks {
+    fn add(&mut self, w: f64, a: &Tangent9, h: &[[f64; 3]; 8]) {
+        // h by component: hv[J][a] = h_a,J.
+        let mut hv = [[0.0; 8]; 3];
+        for (n, hn) in h.iter().enumerate() {
+            for jj in 0..3 {
+                hv[jj][n] = hn[jj];
+            }
+        }
+        // cb[(i,J)][k][b] = C_b[(i,J)][k]
+        let mut cb = [[[0.0; 8]; 3]; 9];
+        for (r, row) in cb.iter_mut().enumerate() {
+            for (kk, c) in row.iter_mut().enumerate() {
+                for (l, hl) in hv.iter().enumerate() {
+                    let s = w * a[(r, ij(kk, l))];
+                    for (cn, hn) in c.iter_mut().zip(hl) {
+                        *cn += s * hn;
+                    }
+                }
+            }
+        }
+        for (b, kb) in self.0.iter_mut().enumerate() {
+            for (kk, kbk) in kb.iter_mut().enumerate() {
+                for (i, kbki) in kbk.iter_mut().enumerate() {
+                    for (jj, hj) in hv.iter().enumerate() {
+                        let s = cb[ij(i, jj)][kk][b];
+                        for (v, hn) in kbki.iter_mut().zip(hj) {
+                            *v += s * hn;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds the blocks a <= b to the row-major element tangent (the
+    /// tangent is a potential's Hessian; `mirror_blocks` fills the rest).
+    fn write_upper(&self, k: &mut [f64; 576]) {
+        for (b, kb) in self.0.iter().enumerate() {
+            for (kk, kbk) in kb.iter().enumerate() {
+                for (i, kbki) in kbk.iter().enumerate() {
+                    for (a, v) in kbki.iter().enumerate().take(b + 1) {
+                        k[(3 * a + i) * 24 + 3 * b + kk] += v;
+                    }
+                }
+            }
         }
     }
 }
 
-fn add_scaled_into(acc: &mut [[f64; 3]; 8], s: f64, v: &[[f64; 3]; 8]) {
+fn add_scaled(residual: &mut [f64; 24], s: f64, v: &[[f64; 3]; 8]) {
     for a in 0..8 {
         for i in 0..3 {
-            acc[a][i] += s * v[a][i];
+            residual[3 * a + i] += s * v[a][i];
         }
     }
 }
@@ -252,21 +325,6 @@ fn add_dyad(k: &mut [f64; 576], s: f64, v: &[[f64; 3]; 8]) {
             for b in a..8 {
                 for kk in 0..3 {
                     k[(3 * a + i) * 24 + 3 * b + kk] += sv * v[b][kk];
-                }
-            }
-        }
-    }
-}
-
-/// K[ai][bk] += s (g_a,i g_b,k - g_a,k g_b,i): the second derivative of J
-/// (blocks a <= b).
-fn add_pressure_stiffness(k: &mut [f64; 576], s: f64, g: &[[f64; 3]; 8]) {
-    for a in 0..8 {
-        for i in 0..3 {
-            for b in a..8 {
-                for kk in 0..3 {
-                    k[(3 * a + i) * 24 + 3 * b + kk] +=
-                        s * (g[a][i] * g[b][kk] - g[a][kk] * g[b][i]);
                 }
             }
         }

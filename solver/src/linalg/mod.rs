@@ -75,10 +75,12 @@ impl CscMatrix {
     fn mul_columns(&self, cols: std::ops::Range<usize>, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         let p = &self.pattern;
+        let rows = p.rows32();
         for c in cols {
             let xc = x[c];
-            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
-                y[p.row_idx[k]] += self.values[k] * xc;
+            let (a, b) = (p.col_ptr[c], p.col_ptr[c + 1]);
+            for (&r, &v) in rows[a..b].iter().zip(&self.values[a..b]) {
+                y[r as usize] += v * xc;
             }
         }
     }

@@ -5,10 +5,32 @@
 pub struct CscPattern {
     pub n: usize,
     pub col_ptr: Vec<usize>,
+    /// Row indices as faer's symbolic view takes them.
     pub row_idx: Vec<usize>,
+    /// The same row indices in 32 bits, for the matrix-vector product
+    /// (a third less memory traffic per entry than 64-bit indices).
+    rows32: Vec<u32>,
 }
 
 impl CscPattern {
+    fn new(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>) -> Self {
+        let rows32 = row_idx
+            .iter()
+            .map(|&r| u32::try_from(r).expect("fewer than 2^32 equations"))
+            .collect();
+        CscPattern {
+            n,
+            col_ptr,
+            row_idx,
+            rows32,
+        }
+    }
+
+    /// Row indices in 32 bits (the same as `row_idx`).
+    pub(crate) fn rows32(&self) -> &[u32] {
+        &self.rows32
+    }
+
     /// Builds a pattern from per-column row lists (sorted and deduplicated here).
     pub fn from_columns(columns: Vec<Vec<usize>>) -> Self {
         let n = columns.len();
@@ -22,11 +44,7 @@ impl CscPattern {
             row_idx.extend_from_slice(&rows);
             col_ptr.push(row_idx.len());
         }
-        CscPattern {
-            n,
-            col_ptr,
-            row_idx,
-        }
+        CscPattern::new(n, col_ptr, row_idx)
     }
 
     pub fn nnz(&self) -> usize {
@@ -78,14 +96,7 @@ impl CscPattern {
             }
             col_ptr.push(row_idx.len());
         }
-        (
-            CscPattern {
-                n: self.n,
-                col_ptr,
-                row_idx,
-            },
-            map,
-        )
+        (CscPattern::new(self.n, col_ptr, row_idx), map)
     }
 }
 

@@ -20,6 +20,15 @@ type Assignment = Vec<Option<(usize, FacetProjection)>>;
 /// The nodes of a contribution, padded with `usize::MAX`.
 type Group = [usize; MAX_NODES];
 
+/// The solid pattern joined with the contact couplings.
+struct UnionPattern {
+    pattern: Arc<CscPattern>,
+    /// For each entry of the solid pattern, its index in `pattern`.
+    solid_to_union: Vec<u32>,
+    /// The entries of `pattern` that only contact fills.
+    contact_only: Vec<u32>,
+}
+
 fn group(c: &PointContribution) -> Group {
     let mut g = [usize::MAX; MAX_NODES];
     g[..c.n_nodes].copy_from_slice(c.nodes());
@@ -47,8 +56,8 @@ pub struct PairState {
 pub struct ContactSet {
     pub params: ContactParams,
     pub pairs: Vec<PairState>,
-    /// Union pattern (solid + contact couplings) and the solid-to-union map.
-    union: Option<(Arc<CscPattern>, Vec<usize>)>,
+    /// Union pattern (solid + contact couplings).
+    union: Option<UnionPattern>,
     /// Node groups coupled by the union pattern beyond the solid's.
     groups: Vec<Group>,
     /// How often the union pattern was rebuilt (each costs a new symbolic
@@ -109,101 +118,111 @@ impl ContactSet {
     }
 
     /// Whether every free-dof pair of the node group has an entry.
-    fn covered(pattern: &CscPattern, dofs: &DofMap, nodes: &Group) -> bool {
-        let nodes = nodes.iter().filter(|&&a| a != usize::MAX);
-        nodes.clone().all(|&a| {
-            nodes.clone().all(|&b| {
-                (0..3).all(|i| {
-                    (0..3).all(
-                        |k| match (dofs.equation(3 * a + i), dofs.equation(3 * b + k)) {
-                            (Some(r), Some(c)) => pattern.position(r, c).is_some(),
-                            _ => true,
-                        },
-                    )
-                })
-            })
-        })
-    }
-
     /// Writes the full tangent: the solid values (on `solid.pattern`) mapped
     /// into the union pattern plus the contact tangents of the last
     /// [`add_forces`](Self::add_forces). Gives `tangent` a new pattern when
-    /// a contact coupling is not yet covered.
+    /// a contact coupling is not yet covered (found while scattering: each
+    /// entry is looked up once).
     pub fn assemble_tangent(&mut self, dofs: &DofMap, solid: &CscMatrix, tangent: &mut CscMatrix) {
-        let current: Vec<Group> = self
-            .pairs
-            .iter()
-            .flat_map(|ps| ps.assembly.contributions.iter().map(group))
-            .collect();
-        let need_rebuild = match &self.union {
-            None => !current.is_empty(),
-            Some((p, _)) => current.iter().any(|g| !Self::covered(p, dofs, g)),
-        };
-        if need_rebuild {
-            // Keep the couplings of the previous pattern too, so contact that
-            // flickers between neighbouring facets does not rebuild each time.
-            self.groups.extend(current.iter().copied());
-            self.groups.sort_unstable();
-            self.groups.dedup();
-            let mut extra = Vec::with_capacity(self.groups.len() * 576);
-            for g in &self.groups {
-                let g = &g[..g.iter().position(|&a| a == usize::MAX).unwrap_or(MAX_NODES)];
-                for &a in g {
-                    for &b in g {
-                        for i in 0..3 {
-                            for k in 0..3 {
-                                if let (Some(r), Some(c)) =
-                                    (dofs.equation(3 * a + i), dofs.equation(3 * b + k))
-                                {
-                                    extra.push((r, c));
-                                }
-                            }
-                        }
+        loop {
+            let Some(union) = &self.union else {
+                if !self.has_active_points() {
+                    if !Arc::ptr_eq(&tangent.pattern, &solid.pattern) {
+                        *tangent = CscMatrix::zeros(solid.pattern.clone());
                     }
+                    tangent.values.copy_from_slice(&solid.values);
+                    return;
                 }
+                self.rebuild_union(dofs, solid);
+                continue;
+            };
+            if !Arc::ptr_eq(&tangent.pattern, &union.pattern) {
+                *tangent = CscMatrix::zeros(union.pattern.clone());
             }
-            let (p, map) = solid.pattern.union_with(&mut extra);
-            self.union = Some((Arc::new(p), map));
-            self.pattern_rebuilds += 1;
+            for &k in &union.contact_only {
+                tangent.values[k as usize] = 0.0;
+            }
+            for (&v, &m) in solid.values.iter().zip(&union.solid_to_union) {
+                tangent.values[m as usize] = v;
+            }
+            if self.scatter_contact(dofs, tangent) {
+                return;
+            }
+            self.rebuild_union(dofs, solid);
         }
-        match &self.union {
-            None => {
-                if !Arc::ptr_eq(&tangent.pattern, &solid.pattern) {
-                    *tangent = CscMatrix::zeros(solid.pattern.clone());
-                }
-                tangent.values.copy_from_slice(&solid.values);
-            }
-            Some((p, map)) => {
-                if !Arc::ptr_eq(&tangent.pattern, p) {
-                    *tangent = CscMatrix::zeros(p.clone());
-                }
-                tangent.values.fill(0.0);
-                for (k, &m) in map.iter().enumerate() {
-                    tangent.values[m] = solid.values[k];
-                }
-                for ps in &self.pairs {
-                    for c in &ps.assembly.contributions {
-                        for (a, &na) in c.nodes().iter().enumerate() {
-                            for i in 0..3 {
-                                let Some(r) = dofs.equation(3 * na + i) else {
+    }
+
+    /// Adds the contact tangents into `tangent` (on the union pattern);
+    /// false, with `tangent` partly written, at the first entry the pattern
+    /// lacks.
+    fn scatter_contact(&self, dofs: &DofMap, tangent: &mut CscMatrix) -> bool {
+        let p = tangent.pattern.clone();
+        for ps in &self.pairs {
+            for c in &ps.assembly.contributions {
+                for (a, &na) in c.nodes().iter().enumerate() {
+                    for i in 0..3 {
+                        let Some(r) = dofs.equation(3 * na + i) else {
+                            continue;
+                        };
+                        for (b, &nb) in c.nodes().iter().enumerate() {
+                            for k in 0..3 {
+                                let Some(col) = dofs.equation(3 * nb + k) else {
                                     continue;
                                 };
-                                for (b, &nb) in c.nodes().iter().enumerate() {
-                                    for k in 0..3 {
-                                        let Some(col) = dofs.equation(3 * nb + k) else {
-                                            continue;
-                                        };
-                                        let pos = p.position(r, col).expect("union covers contact");
-                                        tangent.values[pos] +=
-                                            c.tangent_entry(3 * a + i, 3 * b + k);
-                                    }
-                                }
+                                let Some(pos) = p.position(r, col) else {
+                                    return false;
+                                };
+                                tangent.values[pos] += c.tangent_entry(3 * a + i, 3 * b + k);
                             }
                         }
                     }
                 }
             }
         }
+        true
+    }
+
+    /// A new union pattern covering the current contributions' couplings.
+    /// It keeps the couplings of the previous pattern too, so contact that
+    /// flickers between neighbouring facets does not rebuild each time.
+    fn rebuild_union(&mut self, dofs: &DofMap, solid: &CscMatrix) {
+        self.groups.extend(
+            self.pairs
+                .iter()
+                .flat_map(|ps| ps.assembly.contributions.iter().map(group)),
+        );
+        self.groups.sort_unstable();
+        self.groups.dedup();
+        let mut extra = Vec::with_capacity(self.groups.len() * 576);
+        for g in &self.groups {
+            let g = &g[..g.iter().position(|&a| a == usize::MAX).unwrap_or(MAX_NODES)];
+            for &a in g {
+                for &b in g {
+                    for i in 0..3 {
+                        for k in 0..3 {
+                            if let (Some(r), Some(c)) =
+                                (dofs.equation(3 * a + i), dofs.equation(3 * b + k))
+                            {
+                                extra.push((r, c));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let (p, map) = solid.pattern.union_with(&mut extra);
+        let mut from_solid = vec![false; p.nnz()];
+        map.iter().for_each(|&m| from_solid[m] = true);
+        let index = |k: usize| u32::try_from(k).expect("fewer than 2^32 matrix entries");
+        self.union = Some(UnionPattern {
+            pattern: Arc::new(p),
+            solid_to_union: map.into_iter().map(index).collect(),
+            contact_only: (0..from_solid.len())
+                .filter(|&k| !from_solid[k])
+                .map(index)
+                .collect(),
+        });
+        self.pattern_rebuilds += 1;
     }
 
     /// The active-set step after Newton converged at positions `x`: search
