@@ -280,16 +280,13 @@ impl GaussPointBlocks {
                 }
             }
         }
+        // Only a <= b is kept (`write_upper`): the nodes b < 4 need the
+        // lanes a < 4 alone.
         for (b, kb) in self.0.iter_mut().enumerate() {
-            for (kk, kbk) in kb.iter_mut().enumerate() {
-                for (i, kbki) in kbk.iter_mut().enumerate() {
-                    for (jj, hj) in hv.iter().enumerate() {
-                        let s = cb[ij(i, jj)][kk][b];
-                        for (v, hn) in kbki.iter_mut().zip(hj) {
-                            *v += s * hn;
-                        }
-                    }
-                }
+            if b < 4 {
+                accumulate::<4>(kb, &cb, &hv, b);
+            } else {
+                accumulate::<8>(kb, &cb, &hv, b);
             }
         }
     }
@@ -303,6 +300,26 @@ impl GaussPointBlocks {
                     for (a, v) in kbki.iter().enumerate().take(b + 1) {
                         k[(3 * a + i) * 24 + 3 * b + kk] += v;
                     }
+                }
+            }
+        }
+    }
+}
+
+/// K_ab[i][k] += sum_J h_a,J C_b[(i,J)][k] for the first `N` nodes a.
+#[inline(always)]
+fn accumulate<const N: usize>(
+    kb: &mut [[[f64; 8]; 3]; 3],
+    cb: &[[[f64; 8]; 3]; 9],
+    hv: &[[f64; 8]; 3],
+    b: usize,
+) {
+    for (kk, kbk) in kb.iter_mut().enumerate() {
+        for (i, kbki) in kbk.iter_mut().enumerate() {
+            for (jj, hj) in hv.iter().enumerate() {
+                let s = cb[ij(i, jj)][kk][b];
+                for (v, hn) in kbki[..N].iter_mut().zip(&hj[..N]) {
+                    *v += s * hn;
                 }
             }
         }
