@@ -29,7 +29,7 @@ if [ "$(uname -m)" = x86_64 ] && [ -z "${RUSTFLAGS+set}" ]; then
   for flag in avx2 fma bmi2; do
     grep -qw "$flag" /proc/cpuinfo || {
       echo "setup: this CPU lacks $flag, which the x86-64-v3 build of .cargo/config.toml needs;" \
-        "build portably with RUSTFLAGS=\"\" (results are the same, about 8% slower)" >&2
+        "build portably with RUSTFLAGS=\"\" (the same results, slower)" >&2
       exit 1
     }
   done

@@ -130,12 +130,11 @@ pub fn hex8_internal_force<M: Hyperelastic>(
         v_ref += geo.weights[q];
         v_cur += geo.weights[q] * j;
     }
-    let theta = v_cur / v_ref;
+    let (u_mean, p_mean, dp_mean) = material.volumetric(v_cur / v_ref);
     let mut energy = match formulation {
-        Formulation::MeanDilatation => v_ref * material.volumetric(theta).0,
+        Formulation::MeanDilatation => v_ref * u_mean,
         Formulation::Displacement => 0.0,
     };
-    let (_, p_mean, dp_mean) = material.volumetric(theta);
     let want_k = tangent.is_some();
     let mut p_iso = Mat3::zeros();
     let mut a = Tangent9::zeros();
