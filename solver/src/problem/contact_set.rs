@@ -117,14 +117,14 @@ impl ContactSet {
         }
     }
 
-    /// Whether every free-dof pair of the node group has an entry.
     /// Writes the full tangent: the solid values (on `solid.pattern`) mapped
     /// into the union pattern plus the contact tangents of the last
     /// [`add_forces`](Self::add_forces). Gives `tangent` a new pattern when
     /// a contact coupling is not yet covered (found while scattering: each
     /// entry is looked up once).
     pub fn assemble_tangent(&mut self, dofs: &DofMap, solid: &CscMatrix, tangent: &mut CscMatrix) {
-        loop {
+        // At most one rebuild: the new pattern covers every current coupling.
+        for _ in 0..2 {
             let Some(union) = &self.union else {
                 if !self.has_active_points() {
                     if !Arc::ptr_eq(&tangent.pattern, &solid.pattern) {
@@ -150,6 +150,7 @@ impl ContactSet {
             }
             self.rebuild_union(dofs, solid);
         }
+        unreachable!("the rebuilt union pattern covers every contact coupling");
     }
 
     /// Adds the contact tangents into `tangent` (on the union pattern);
