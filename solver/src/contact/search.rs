@@ -13,8 +13,23 @@
 //! [-1, 1]^2 (so a point on a facet edge belongs to both neighbours), the
 //! distance to the facet is at most d, and the facet does not face the same
 //! way as the slave surface (n_s . n_m <= `max_normal_alignment`). The best
-//! valid facet has the smallest |g_N|; near-ties (1e-12 relative) go to the
-//! projection that lies less outside its facet, then to the lower index.
+//! valid facet is the one with the smallest |g_N| among the facets that FACE
+//! the point (n_s . n_m <= `facing_alignment`, opposed within 60 degrees),
+//! and among all valid facets only when none faces it; near-ties (1e-12
+//! relative) go to the projection that lies less outside its facet, then to
+//! the lower index.
+//!
+//! Why facing first: a slave point that has pressed into a convex rim of the
+//! master (the pillar's tip rim: lateral and tip faces of one surface) lies
+//! near both faces of the rim. The face at right angles to the point's own
+//! surface is often the nearer one, but its normal would push the point along
+//! the rim's other face instead of away from the surface it presses: a
+//! spurious force across the contact (at the pillars' tip rims, a tenth of
+//! the SPP run's normal force that did not go away with the mesh). The face
+//! that faces the point is the contact. A point with no facing candidate
+//! keeps the nearest valid facet: a rim of the SLAVE pressed into a flat
+//! master (the tip face's points against the other pillar's lateral face)
+//! is pushed along the flat's normal, which is right.
 //!
 //! A candidate is projected only if the point lies within its reach: a
 //! point of a bilinear facet at (xi, eta) with |xi|, |eta| <= 1 + t lies
@@ -37,6 +52,9 @@ pub struct SearchParams {
     pub edge_tolerance: f64,
     /// Reject master facets with n_s . n_m above this (same-facing).
     pub max_normal_alignment: f64,
+    /// Master facets with n_s . n_m at or below this face the slave point
+    /// and are preferred to nearer facets that do not (see the module docs).
+    pub facing_alignment: f64,
     /// Reject master facets behind which the point lies deeper than this
     /// fraction of the search distance (a facet size): penalty contact
     /// leaves penetrations of about 1e-2 of it, so a deeper one is a point
@@ -51,6 +69,10 @@ impl Default for SearchParams {
             distance_factor: 1.0,
             edge_tolerance: 0.05,
             max_normal_alignment: 0.3,
+            // cos 120 degrees: opposed within 60, the segments' facing rule;
+            // well clear of the faceting angle (20 degrees at 18 facets
+            // around) and of the relative rotation across a contact.
+            facing_alignment: -0.5,
             max_depth: 0.25,
         }
     }
@@ -127,7 +149,8 @@ impl MasterGrid {
         params: &SearchParams,
     ) -> Option<(usize, FacetProjection)> {
         let cands = self.buckets.get(&key(p, self.cell))?;
-        let mut best: Option<(usize, FacetProjection)> = None;
+        // The best facing candidate and the best of the others.
+        let mut best: [Option<(usize, FacetProjection)>; 2] = [None, None];
         for &f in cands {
             let f = f as usize;
             let (c, limit2) = self.reach[f];
@@ -136,15 +159,17 @@ impl MasterGrid {
                 continue;
             }
             let pr = project_on_facet(&master.facet_coords(f, x), p, None);
+            let alignment = dot(slave_normal, pr.normal);
             let valid = pr.converged
                 && pr.outside <= params.edge_tolerance
                 && norm(sub(p, pr.point)) <= self.search_distance
                 && pr.gap >= -params.max_depth * self.search_distance
-                && dot(slave_normal, pr.normal) <= params.max_normal_alignment;
+                && alignment <= params.max_normal_alignment;
             if !valid {
                 continue;
             }
-            best = match best {
+            let tier = &mut best[usize::from(alignment > params.facing_alignment)];
+            *tier = match *tier {
                 None => Some((f, pr)),
                 Some((bf, bp)) => {
                     let tie = 1e-12 * self.cell;
@@ -155,7 +180,7 @@ impl MasterGrid {
                 }
             };
         }
-        best
+        best[0].or(best[1])
     }
 }
 
@@ -284,5 +309,48 @@ pub(crate) mod tests {
         assert!(grid
             .closest(&master, &x, [1.49, 0.0, 1.5], [-1.0, 0.0, 0.0], &params)
             .is_some());
+    }
+
+    // Inside a convex rim (the corner of a box's top face and its side
+    // wall), a point of a surface that presses the side wall takes the wall
+    // even where the top face is nearer; with no facing candidate it takes
+    // the nearest valid one.
+    #[test]
+    fn search_prefers_the_facet_that_faces_the_point_at_a_rim() {
+        // Top face z = 1 (normal +z) and side wall x = 1 (normal +x) of a
+        // box, two facets each; the point is 0.01 below the top, 0.03
+        // inside the wall.
+        let x = vec![
+            [0.0, -1.0, 1.0],
+            [1.0, -1.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [0.0, 1.0, 1.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        let master = ContactSurface {
+            faces: vec![[0, 1, 2, 3], [4, 5, 2, 1]],
+        };
+        let params = SearchParams::default();
+        let grid = MasterGrid::build(&master, &x, &params);
+        let p = [0.97, 0.0, 0.99];
+        let (f, pr) = grid
+            .closest(&master, &x, p, [-1.0, 0.0, 0.0], &params)
+            .unwrap();
+        assert_eq!(f, 1, "the wall, not the nearer top face");
+        assert!((pr.gap + 0.03).abs() < 1e-12, "{}", pr.gap);
+        let (f, pr) = grid
+            .closest(&master, &x, p, [0.0, 0.0, -1.0], &params)
+            .unwrap();
+        assert_eq!(f, 0, "a point pressing the top face takes the top face");
+        assert!((pr.gap + 0.01).abs() < 1e-12, "{}", pr.gap);
+        // A point of a slave rim (a tip face, normal -z) pressed into the
+        // wall, too deep below the top face for it: the wall is its only
+        // valid facet, perpendicular as it is, and it keeps it.
+        let (f, pr) = grid
+            .closest(&master, &x, [0.97, 0.0, 0.2], [0.0, 0.0, -1.0], &params)
+            .unwrap();
+        assert_eq!(f, 1);
+        assert!((pr.gap + 0.03).abs() < 1e-12, "{}", pr.gap);
     }
 }
