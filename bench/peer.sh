@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# spp side by side with CalculiX on the same mesh (issue 6; docs/peers.md).
+# spp side by side with CalculiX on the same mesh (docs/peers.md).
 #
 #   bench/peer.sh compare [spp simulate flags...]
 #       Exports the job as a deck (spp export-inp), runs CalculiX on it, then

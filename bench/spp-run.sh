@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 3's run benchmark: `spp simulate` at l_x 1, H_c 2.8, mu 0.4 to
+# The run benchmark: `spp simulate` at l_x 1, H_c 2.8, mu 0.4 to
 # separation on 2 threads, REPEAT times per mesh size (default 3), one run at
 # a time. Prints every run (wall, CPU, peak RSS and the deterministic counts)
 # and the median wall time per mesh size.

@@ -1,7 +1,7 @@
 //! `spp bench-newton`: one Newton iteration on the two-body SPP mesh, timed
-//! phase by phase (assembly with tangent, numeric LDL^T factorization, solve),
-//! next to faer's own high-level sparse Cholesky of the same matrix, with the
-//! process's peak memory. Results feed BENCHMARKS.md.
+//! phase by phase (assembly with tangent, numeric Cholesky factorization,
+//! solve), next to faer's own high-level sparse Cholesky of the same matrix,
+//! with the process's peak memory. Results feed BENCHMARKS.md.
 
 use super::geometry::GeometryArgs;
 use clap::Args;
@@ -23,7 +23,8 @@ pub struct BenchArgs {
     /// Repetitions of each timed phase (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
-    /// Also time the unsymmetric LU that friction will need.
+    /// Also time the LU factorizations that precondition GMRES in the SPP
+    /// runs: faer's LU in f64 and f32, and SymmetricLu.
     #[arg(long)]
     pub lu: bool,
 }

@@ -35,7 +35,8 @@ pub(super) fn locate(
         }
     }
     let mut signatures = Vec::new();
-    // Best mu against l_x: mean per l_x, least-squares slope over runs.
+    // Best mu against l_x: mean per l_x; the trend is the mean at the
+    // smallest l_x minus the mean at the largest.
     let mut by_lx: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for (o, m) in obs.iter().zip(own_mu) {
         by_lx

@@ -1,4 +1,4 @@
-//! The discrepancy workflow (issue 5): where simulation and measurement
+//! The discrepancy workflow: where simulation and measurement
 //! disagree, which missing effect explains it, and how much the gap
 //! shrinks with it. [`observed`] prepares the measured runs, [`surface`]
 //! is the fitting engine, [`workflow`] the steps (with [`locate`] for step b and [`candidates`]

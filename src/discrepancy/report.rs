@@ -1,4 +1,4 @@
-//! The workflow's report: `report.json` (the fields of issue 5: `verdict`,
+//! The workflow's report: `report.json` (the required fields: `verdict`,
 //! `ranking`, `parameters`, `gap_before`, `gap_after`, and the same per
 //! configuration), `report.md` for people, and SVG plots (measured vs
 //! baseline vs improved per configuration, the residual map, each

@@ -1,4 +1,4 @@
-//! The discrepancy workflow (issue 5, step 4):
+//! The discrepancy workflow:
 //!
 //! a. calibrate the baseline (Coulomb only): one mu for all
 //!    configurations, G from the small-u slope at l_x = 1 (exact scaling,

@@ -77,10 +77,10 @@ fn smooth(y: &[f64], k: usize) -> Vec<f64> {
 /// samples), in displacement: from the last crossing of RISE_LOW of the
 /// peak before the first crossing of RISE_HIGH, to that crossing. Choosing
 /// it on the raw forces would bias the slope (selecting on the noisy
-/// variable truncates its noise). With at least five samples in it the
-/// line is a least-squares fit of the raw samples; with fewer (a sparse,
-/// noiseless simulated curve) it is the line through the two crossings,
-/// interpolated linearly.
+/// variable truncates its noise). With at least [`DENSE_RISE`] samples in
+/// it the line is a least-squares fit of the raw samples; with fewer (a
+/// sparse, noiseless simulated curve) it is the least-squares line of the
+/// piecewise-linear curve between the window's two crossings.
 pub fn fit_rise(u: &[f64], shear: &[f64]) -> Result<RiseFit, CurveError> {
     fit_rise_between(u, shear, None)
 }

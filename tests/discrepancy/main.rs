@@ -1,39 +1,17 @@
-//! Acceptance of the discrepancy workflow (issue 5): measured-like data
-//! from `spp synth` with a hidden effect (or none), then
+//! Acceptance of the discrepancy workflow: measured-like data from
+//! `spp synth` with a hidden effect (or none), then
 //! `spp discrepancy --measured DIR --out DIR`, which gets the data folder
 //! and nothing else (its own, fresh data directory for its simulations).
 //! Coarse meshes (s = 0.75 mm, substrate elements up to 2 mm), the
 //! quasi-static part only (the runs stop at the snap's onset), 2 cores.
 //!
-//! Status, 14 Dec 2026 (session 6), measured on 2 cores through the CLI
-//! with the arguments of these tests, one case at a time on a quiet
-//! machine (synth + workflow, jobs):
-//! - hidden tip contact: PASSES: located at run-01 (l_x = 1, H_c = 4.8,
-//!   l_z = 1), verdict tip_substrate_contact (Delta BIC 306), gap
-//!   0.0585 -> 0.0088 (the noise alone leaves 0.0077), mu 0.4027;
-//!   7 s + 94 s, 44 jobs.
-//! - null: PASSES: verdict none (the baseline's gap 0.0120 is within twice
-//!   the noise floor 0.0065), mu = 0.404 +- 0.003 (true 0.4); 15 s + 202 s,
-//!   52 jobs.
-//! - hidden adhesion (W = 1.5 J/m^2): PASSES: the premise holds (best mu
-//!   0.499 / 0.537 / 0.588 at l_x 1 / 0.75 / 0.5, rise 0.088), verdict
-//!   adhesion (Delta BIC 527), gap 0.0543 -> 0.0173, mu 0.420, W 1.13
-//!   (-25%); 49 s + 441 s, 90 jobs.
-//!
-//! The three: 808 s (13.5 min). With W = 1 the data showed no clear mu
-//! trend (0.048, session 5), so the adhesion test uses 1.5.
-//!
-//! What made them fit CI (session 6): the solver crate is built without
-//! incremental compilation in the dev/test profile (a coarse SPP run 32.5 s
-//! -> 15.0 s, Cargo.toml), the candidates are screened on their largest
-//! parameter node and only the best is completed (null 88 -> 52 jobs,
-//! adhesion 108 -> 90), and the baseline stops refining when the optimum
-//! lies within 0.01 of a node.
-//!
-//! Earlier status (session 4): the null case passed in 933 s (100 jobs);
-//! the hidden tip contact case failed (verdict none, misfit at l_x = 1,
-//! H_c = 2.8, fixed in session 5 by the driver's pending-change limit).
-//!
+//! The three cases: hidden tip contact (located at l_z = 1 and named),
+//! none (the baseline fits to the noise floor: no effect named), and
+//! hidden adhesion (named, with its premise, a best-mu trend over l_x).
+//! The adhesion case uses W = 1.5 J/m^2 because W = 1 leaves no clear mu
+//! trend (0.048) in 2% noise. Their figures and cost (about 13.5 min for
+//! the three, the slowest binary of `make test`) are in BENCHMARKS.md.
+
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;

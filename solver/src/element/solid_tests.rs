@@ -49,7 +49,7 @@ fn check_tangent(formulation: Formulation, bulk_ratio: f64) {
             }
         }
         // Central differences (h = 1e-6): truncation ~1e-12 relative, round-off
-        // ~1e-10 relative to |K|; 1e-6 is the acceptance bound of issue 2.
+        // ~1e-10 relative to |K|; 1e-6 is the required bound.
         assert!(
             err <= 1e-6 * k_norm,
             "{formulation:?} K/G={bulk_ratio}: {err:e} vs |K| {k_norm:e}"
@@ -117,7 +117,7 @@ fn residual_is_the_gradient_of_the_energy() {
 #[test]
 fn rigid_rotation_by_90_degrees_is_stress_free() {
     // Rotation by 90 degrees about an oblique axis, no stretch: stresses below
-    // 1e-9 G (issue 2 acceptance); internal forces vanish too.
+    // 1e-9 G (the required bound); internal forces vanish too.
     let m = NeoHooke::PDMS;
     let (x, _) = distorted_element(3);
     let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(1.0, 2.0, -0.5));

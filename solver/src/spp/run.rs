@@ -231,11 +231,9 @@ fn run_in_pool(
             * params.shear_modulus
             * params.geometry.radius
             * params.geometry.radius,
-        // GMRES to 1e-3 relative (1e-4 before): fewer GMRES iterations and
-        // factorizations for about the same Newton iterations (s = 0.5,
-        // measured with session 7's loose passes, since removed: 95
-        // factorizations and 6,517 GMRES iterations against 117 and 6,850;
-        // 1e-2 needs 28% more Newton iterations; BENCHMARKS.md, session 7).
+        // GMRES to 1e-3 relative: at s = 0.5, 1e-4 costs more
+        // factorizations and GMRES iterations for about the same Newton
+        // iterations, 1e-2 28% more Newton iterations (BENCHMARKS.md).
         linear_tolerance: 1e-3,
         stagnation_iterations: 5,
         ..NewtonSettings::default()

@@ -131,9 +131,9 @@ fn spp_run_to_separation_shows_the_papers_features() {
     // mu CN although every point slips: CS/CN falls to 0.92 mu before the
     // first stick (0.89 mu at s = 0.5, where the increment length does not
     // change it). The paper reports CS/CN = mu up to A; this model matches
-    // that only until the rim touches. (Until 14 Dec 2026 this test passed
-    // on a spurious branch with 0.2 mm increments on which all points
-    // slipped along one direction: see increment_length_does_not_change_the_path.)
+    // that only until the rim touches. (With 0.2 mm increments a run can take
+    // a spurious branch on which all points slip along one direction: see
+    // increment_length_does_not_change_the_path.)
     // The first contact increment is skipped: its points have no friction
     // history yet.
     let onset = r.iter().position(|x| x.n_contact > 0).unwrap();
@@ -229,7 +229,7 @@ fn driving_speed_does_not_change_the_peak() {
     };
     let (fast, slow) = (peak(0.2), peak(0.05));
     eprintln!("peak F_s at 0.2 mm/s {fast:.6} N, at 0.05 mm/s {slow:.6} N");
-    // Issue 3 acceptance: within 2%.
+    // Required: within 2%.
     assert!((fast - slow).abs() < 0.02 * fast);
 }
 

@@ -154,7 +154,7 @@ fn global_tangent_with_contact_matches_finite_differences_in_stick_and_slip() {
             wanted.0 > 0 && wanted.1 <= allowed,
             "{regime:?} case: {stick} stick, {slip} slip"
         );
-        // Issue 3 acceptance: < 1e-6 (exact dual-number tangent; FD error ~1e-9).
+        // Required: < 1e-6 (exact dual-number tangent; FD error ~1e-9).
         assert!(e < 1e-6, "relative tangent error {e:e}");
     }
 }

@@ -82,14 +82,14 @@ fn block_slid_far_beyond_the_stick_limit_carries_mu_times_the_normal_force() {
             steady.len()
         );
         for (s, force, ratio) in steady {
-            // Issue 3 acceptance: the reaction is mu N within 2% (tilted normals
+            // Required: the reaction is mu N within 2% (tilted normals
             // of the deformed surface and the block's tilt move a little of the
             // normal force into y).
             assert!(
                 (force - 1.0).abs() < 0.02,
                 "slide {s}: Q / (mu N) = {force}"
             );
-            // Issue 3 acceptance: CS/CN = mu within 0.5% (every point slips; only
+            // Required: CS/CN = mu within 0.5% (every point slips; only
             // the spread of slip directions lowers |sum t_T| below mu sum p).
             assert!(
                 (ratio - 1.0).abs() < 0.005,

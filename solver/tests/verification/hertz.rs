@@ -251,10 +251,10 @@ fn hertz(integration: Integration) {
         100.0 * (press_depth / approach_hertz - 1.0),
         t.elapsed().as_secs_f64()
     );
-    // Issue 3 acceptance: 10% (finite strain at a/R = 0.2, the truncated
+    // Required: 10% (finite strain at a/R = 0.2, the truncated
     // segments, and 0.04 mm elements over a of about 0.3 mm).
     assert!((a / a_hertz - 1.0).abs() < 0.1, "a = {a}, Hertz {a_hertz}");
-    // Issue 3 acceptance: 10% (as above, plus the half-space correction at
+    // Required: 10% (as above, plus the half-space correction at
     // the base depth, which overstates the motion a clamped block misses).
     assert!(
         (approach / approach_hertz - 1.0).abs() < 0.1,

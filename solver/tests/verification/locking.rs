@@ -118,7 +118,7 @@ fn mean_dilatation_hex8_does_not_lock_where_the_displacement_hex8_does() {
             100.0 * md_err,
             100.0 * plain_stiffening
         );
-        // Issue 2 acceptance: within 5% of Timoshenko ...
+        // Required: within 5% of Timoshenko ...
         assert!(
             md_err.abs() < 0.05,
             "mean dilatation off by {:.2}%",

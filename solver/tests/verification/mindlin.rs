@@ -110,7 +110,7 @@ fn crossed_cylinders_under_half_the_friction_limit_stick_in_the_mindlin_disc() {
         100.0 * (c / c_mindlin - 1.0),
         t.elapsed().as_secs_f64()
     );
-    // Issue 3 acceptance: 20% (the stick edge is read from discrete point
+    // Required: 20% (the stick edge is read from discrete point
     // states at about 0.03 mm spacing, c about 0.24 mm; finite strain and the
     // tangential penalty's elastic slip shift it a little).
     assert!(

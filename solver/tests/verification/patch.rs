@@ -101,14 +101,14 @@ fn patch(top_facets: [usize; 2], single_pass: bool, gauss_order: usize, segments
 #[test]
 fn non_matching_blocks_pressed_together_transmit_a_uniform_pressure() {
     let dev = patch([5, 3], false, 2, true);
-    // Issue 3 acceptance: uniform within 2% (max deviation from the mean).
+    // Required: uniform within 2% (max deviation from the mean).
     assert!(dev < 0.02, "pressure deviation {dev}");
 }
 
 #[test]
 fn nested_meshes_with_the_finer_slave_transmit_a_uniform_pressure() {
     let dev = patch([8, 8], true, 2, false);
-    // Issue 3 acceptance: 2%. (Here 2 x 2 Gauss points integrate the master
+    // Required: 2%. (Here 2 x 2 Gauss points integrate the master
     // shape functions exactly, so only Newton's 1e-9 is left.)
     assert!(dev < 0.02, "pressure deviation {dev}");
 }

@@ -41,7 +41,7 @@ fn bottom_body_tip_pushed_sideways_balances_its_base_reaction() {
     );
     assert!(tip_force[1] > 0.0, "pushing +y needs a +y force");
     for i in 0..3 {
-        // Issue 2 acceptance: the base reaction balances the tip force to 1e-8.
+        // Required: the base reaction balances the tip force to 1e-8.
         let imbalance = (tip_force[i] + base_force[i]).abs() / tip_force[1].abs();
         assert!(imbalance < 1e-8, "component {i}: imbalance {imbalance:e}");
     }

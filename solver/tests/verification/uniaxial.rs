@@ -62,7 +62,7 @@ fn uniaxial_stretch_to_1_5_matches_the_analytic_stress() {
                 }
             }
         }
-        // Issue 2 acceptance: 1e-6 relative (homogeneous field, Newton to 1e-11).
+        // Required: 1e-6 relative (homogeneous field, Newton to 1e-11).
         assert!(
             worst < 1e-6,
             "{formulation:?}: relative stress error {worst:e}"
