@@ -3,13 +3,16 @@
 
 pub mod cli;
 pub mod config;
+pub mod data_dir;
 pub mod discrepancy;
 pub mod http;
+pub mod local_service;
 pub mod measured;
 pub mod params;
 pub mod peer;
 pub mod plot;
 pub mod queue;
+pub mod queue_model;
 pub mod results;
 pub mod simulation;
 pub mod startup;

@@ -1,19 +1,17 @@
 //! Building and running the service from one [`Settings`]: the data
-//! directory (locked: one server per directory), the database (WAL,
-//! migrations), the reaper (at start and periodically), the worker pool
-//! and the HTTP server, and the shutdown sequence.
+//! directory ([`DataDir::open`]: lock, database, start-up reap), the
+//! periodic reaper, the worker pool and the HTTP server, and the shutdown
+//! sequence.
 
 use crate::config::Settings;
+use crate::data_dir::DataDir;
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
 use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
 use anyhow::Context;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::SqlitePool;
-use std::fs::File;
 use std::future::Future;
 use std::sync::Arc;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
@@ -21,90 +19,19 @@ use tokio::sync::watch;
 pub struct Application {
     settings: Settings,
     listener: TcpListener,
-    db: SqlitePool,
-    worker: String,
-    _lock: File,
-}
-
-/// Opens (creating) the database in WAL mode and applies `migrations/`.
-pub async fn open_database(settings: &Settings) -> anyhow::Result<SqlitePool> {
-    let options = SqliteConnectOptions::new()
-        .filename(settings.database_path())
-        .create_if_missing(true)
-        .journal_mode(SqliteJournalMode::Wal)
-        .synchronous(SqliteSynchronous::Normal)
-        .foreign_keys(true)
-        .busy_timeout(Duration::from_secs(10));
-    let db = SqlitePoolOptions::new()
-        .max_connections(8)
-        .connect_with(options)
-        .await
-        .with_context(|| format!("opening {}", settings.database_path().display()))?;
-    sqlx::migrate!()
-        .run(&db)
-        .await
-        .context("applying migrations")?;
-    Ok(db)
-}
-
-/// Removes result files a killed process left half-written; never served.
-fn remove_partials(dir: &std::path::Path) -> anyhow::Result<usize> {
-    let mut n = 0;
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.extension().is_some_and(|e| e == "partial") {
-            std::fs::remove_file(&path)?;
-            n += 1;
-        }
-    }
-    Ok(n)
+    data: DataDir,
 }
 
 impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Application> {
-        for dir in [settings.results_dir(), settings.tmp_dir()] {
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let lock_path = settings.data_dir.join("spp.lock");
-        let lock = File::create(&lock_path)
-            .with_context(|| format!("creating {}", lock_path.display()))?;
-        lock.try_lock().map_err(|_| {
-            anyhow::anyhow!(
-                "another `spp serve` is using {} (it holds {})",
-                settings.data_dir.display(),
-                lock_path.display()
-            )
-        })?;
-        let removed = remove_partials(&settings.results_dir())?;
-        if removed > 0 {
-            tracing::info!(
-                removed,
-                "removed partial result files of an earlier process"
-            );
-        }
-        let db = open_database(&settings).await?;
-        let start_ms = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        let worker = format!("local:{}:{start_ms}", std::process::id());
-        let queue = SqliteQueue::new(db.clone());
-        for r in queue.reap(settings.lease_timeout, true, &worker).await? {
-            tracing::warn!(
-                job = r.job_id,
-                attempts = r.attempts,
-                to = r.to.as_str(),
-                "orphaned job of an earlier process"
-            );
-        }
+        let data = DataDir::open(&settings).await?;
         let listener = TcpListener::bind(settings.bind)
             .await
             .with_context(|| format!("binding {}", settings.bind))?;
         Ok(Application {
             settings,
             listener,
-            db,
-            worker,
-            _lock: lock,
+            data,
         })
     }
 
@@ -119,10 +46,9 @@ impl Application {
         let Application {
             settings,
             listener,
-            db,
-            worker,
-            _lock,
+            data,
         } = self;
+        let (db, worker) = (data.db.clone(), data.worker.clone());
         let queue = SqliteQueue::new(db.clone());
         let handle = Arc::new(PoolHandle::default());
         let (stop_tx, stop_rx) = watch::channel(false);

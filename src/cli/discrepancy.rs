@@ -4,9 +4,9 @@
 //! pool on a data directory (like `spp serve`, without HTTP).
 
 use crate::config::Settings;
-use crate::discrepancy::service::LocalService;
 use crate::discrepancy::synth::{synthesize, SynthSpec};
 use crate::discrepancy::{observe, report, run as run_workflow, ModelPoint, Settings as Workflow};
+use crate::local_service::LocalService;
 use crate::measured::read_folder;
 use anyhow::Context;
 use clap::Args;

@@ -4,11 +4,13 @@
 //! the baseline on the points both predict. The two rounds (screen, then
 //! complete the best) are driven by [`super::workflow::run`].
 
+use super::fit::{fit_parameters, fit_surface, requests, Fit};
+use super::misfit::{aic, bic, Misfit};
 use super::model::{Effect, ModelPoint, Request, SimCurve};
 use super::observed::Observed;
 use super::report::Candidate;
-use super::surface::{common_misfits, Misfit, Node, Prediction, Surface};
-use super::workflow::{aic, bic, fit_parameters, fit_surface, requests, Fit, Settings};
+use super::settings::Settings;
+use super::surface::{common_misfits, Node, Prediction, Surface};
 
 impl Settings {
     /// The candidate's nonzero parameter values at G_ref: the screening

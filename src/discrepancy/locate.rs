@@ -2,9 +2,10 @@
 //! configuration and phase, the largest structural misfit, and the
 //! signatures of SPEC 5 and 6.
 
+use super::misfit::Misfit;
 use super::observed::{Observed, Phase};
 use super::report::{Locate, Signature, SignatureKind};
-use super::surface::{misfits, phase_residuals, Misfit, Prediction};
+use super::surface::{misfits, phase_residuals, Prediction};
 use std::collections::BTreeMap;
 
 /// (b): per configuration and phase residuals, the largest, and the

@@ -1,18 +1,21 @@
 //! The discrepancy workflow: where simulation and measurement
 //! disagree, which missing effect explains it, and how much the gap
 //! shrinks with it. [`observed`] prepares the measured runs, [`surface`]
-//! is the fitting engine, [`workflow`] the steps (with [`locate`] for step b and [`candidates`]
-//! for step c), [`report`] the output,
-//! [`model`] the trait behind which the simulations run and [`service`]
-//! its implementation on the service's queue and pool; [`synth`] writes
+//! is the fitting engine with [`misfit`] its measure and `fit` its
+//! primitives, [`workflow`] the steps (with `locate` for step b and
+//! `candidates` for step c) on its [`settings`], [`report`] the output,
+//! [`model`] the trait behind which the simulations run (implemented on the
+//! service's queue and pool by `crate::queue_model`); [`synth`] writes
 //! measured-like files from simulations.
 
 mod candidates;
+mod fit;
 mod locate;
+pub mod misfit;
 pub mod model;
 pub mod observed;
 pub mod report;
-pub mod service;
+pub mod settings;
 pub mod surface;
 pub mod synth;
 pub mod workflow;
@@ -23,4 +26,5 @@ mod tests;
 pub use model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
 pub use observed::{observe, Observed};
 pub use report::Report;
-pub use workflow::{run, Settings};
+pub use settings::Settings;
+pub use workflow::run;

@@ -1,7 +1,7 @@
 //! What the workflow asks of a simulation model, behind one trait so that
 //! the fitting logic can be tested against a cheap surrogate: for a batch
 //! of (configuration, model parameters, travel) it returns the force
-//! histories. The real implementation ([`super::service::QueueModel`])
+//! histories. The real implementation (`crate::queue_model::QueueModel`)
 //! submits the batch as a sweep to the service's queue and pool.
 //!
 //! Units: mm, N, MPa; work of adhesion in J/m^2 (as in sweep specs).
@@ -54,7 +54,7 @@ pub struct ModelPoint {
     pub shear_modulus: f64,
     /// Work of adhesion W (J/m^2), 0 = none.
     pub adhesion_work: f64,
-    /// Range of adhesion delta (mm); not fitted (see `workflow::Settings`).
+    /// Range of adhesion delta (mm); not fitted (see `settings::Settings`).
     pub adhesion_range: f64,
     /// Interfacial shear strength tau0 (MPa).
     pub shear_strength: f64,

@@ -12,6 +12,7 @@
 //! A peak within the last two grid points counts as not reached (the data
 //! end before B): then the last two phases are empty.
 
+use super::misfit::Misfit;
 use crate::measured::curve::{self, noise_level, CurveError, PreparedCurve};
 use crate::measured::{Configuration, MeasuredRun};
 use serde::Serialize;
@@ -136,10 +137,10 @@ impl Observed {
     /// The misfit that the measurement noise alone leaves on this run's
     /// grid: at each unmasked grid point with data, the variance of a mean
     /// of `samples_per_point` samples, shear and normal.
-    pub fn noise_misfit(&self) -> super::surface::Misfit {
+    pub fn noise_misfit(&self) -> Misfit {
         let k = self.samples_per_point;
         let var = [self.noise[0].powi(2) / k, self.noise[1].powi(2) / k];
-        let mut m = super::surface::Misfit::default();
+        let mut m = Misfit::default();
         for i in 0..self.grid.len() {
             if self.curve.masked[i] {
                 continue;

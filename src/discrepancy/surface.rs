@@ -21,6 +21,7 @@
 //!   of the node span, p steps of 1/100) and refined by halving the steps
 //!   around the best point five times.
 
+use super::misfit::Misfit;
 use super::observed::{Observed, Phase};
 use crate::measured::curve::prepare_between;
 use crate::measured::PreparedCurve;
@@ -154,39 +155,6 @@ pub type Curves = (Vec<Option<f64>>, Vec<Option<f64>>);
 
 /// A prediction for every configuration.
 pub type Prediction = Vec<Curves>;
-
-/// Misfit of a prediction.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Misfit {
-    /// Sum of squared residuals (N^2).
-    pub sse: f64,
-    /// Sum of squared measured forces at the same points (N^2).
-    pub norm: f64,
-    /// Residuals counted.
-    pub n: usize,
-}
-
-impl Misfit {
-    /// RMS force residual over RMS force.
-    pub fn gap(&self) -> f64 {
-        if self.norm > 0.0 {
-            (self.sse / self.norm).sqrt()
-        } else {
-            f64::NAN
-        }
-    }
-}
-
-impl std::ops::Add for Misfit {
-    type Output = Misfit;
-    fn add(self, o: Misfit) -> Misfit {
-        Misfit {
-            sse: self.sse + o.sse,
-            norm: self.norm + o.norm,
-            n: self.n + o.n,
-        }
-    }
-}
 
 /// Per grid point, shear and normal: (residual measured - predicted,
 /// slope of the prediction), None where either is missing.

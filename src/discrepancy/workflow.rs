@@ -31,116 +31,16 @@
 //! l_z = 0.9), so those configurations keep the baseline's curves.
 
 use super::candidates::{candidate, CandidateGrid, CandidateRuns};
+use super::fit::{fit_parameters, fit_parameters_base, fit_surface, requests, Fit};
 use super::locate::locate;
+use super::misfit::total;
 use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
 use super::observed::Observed;
-use super::report::{Candidate, ConfigReport, ParameterValue, Report};
-use super::surface::{misfits, phase_residuals, Misfit, Node, Prediction, Surface};
+use super::report::{Candidate, ConfigReport, Report};
+use super::settings::Settings;
+use super::surface::{misfits, phase_residuals, Node, Prediction, Surface};
 use crate::measured::curve::prepare_between;
 use std::collections::BTreeMap;
-
-/// The workflow's settings (defaults documented on each field).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settings {
-    /// Reference shear modulus of the calibration runs (MPa): 0.65.
-    pub reference_shear_modulus: f64,
-    /// mu nodes: 0.3, 0.5, 0.7 (quadratic interpolation; the paper's own
-    /// fits needed 0.4 to 0.6).
-    pub mu_nodes: Vec<f64>,
-    /// Work of adhesion nodes at G_ref (J/m^2), 0 first: 0, 0.75, 1.5.
-    /// Larger W makes the coarse runs unstable early (measured: W = 2 at
-    /// l_x = 1, H_c = 2.8 stalls in a dynamic event at u = 1.47 mm).
-    pub adhesion_nodes: Vec<f64>,
-    /// Range of adhesion of the candidate (mm), not fitted:
-    /// [`super::model::ADHESION_RANGE`].
-    pub adhesion_range: f64,
-    /// tau0 nodes at G_ref (MPa), 0 first: 0, 0.004, 0.008.
-    pub shear_strength_nodes: Vec<f64>,
-    /// Tip-substrate contact changes nothing at or below this l_z: 0.9.
-    pub tip_lz: f64,
-    /// Baseline refinement: at most this many mu nodes added at the
-    /// optimum (3), until the interpolated and simulated gaps there agree
-    /// within `refine_tolerance` (0.1, relative).
-    pub refinements: usize,
-    pub refine_tolerance: f64,
-    /// ... and while the optimum lies at least this far from every node
-    /// (0.01): a refinement closer to a node moves mu by less than that
-    /// (measured on the null data: 0.4025, then 0.4050, four runs for
-    /// 0.0025 in mu).
-    pub refine_spacing: f64,
-    /// Candidate grids use the mu nodes at least this far apart (0.05):
-    /// the baseline's refinement can put a node next to another (0.5 and
-    /// 0.505 measured on the adhesion data), and a local quadratic through
-    /// two nearly coincident nodes turns their small differences into
-    /// large swings between them.
-    pub candidate_node_spacing: f64,
-    /// Delta BIC needed for a verdict: 10 ("very strong" on Kass and
-    /// Raftery's scale).
-    pub evidence_bic: f64,
-    /// Relative gap reduction needed for a verdict: 0.2.
-    pub min_gap_reduction: f64,
-    /// No verdict while the baseline's gap is within this factor of the
-    /// gap the measurement noise alone leaves (`noise_gap`): 2. A baseline
-    /// that fits to the noise has nothing left for an effect to explain,
-    /// and with residuals correlated along each curve the BIC overstates
-    /// small improvements (measured on noise-only data: a tau0 of
-    /// 0.002 MPa took the gap from 0.0134 to 0.0102, Delta BIC 93, where
-    /// the noise alone leaves 0.0065).
-    pub noise_factor: f64,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            reference_shear_modulus: 0.65,
-            mu_nodes: vec![0.3, 0.5, 0.7],
-            adhesion_nodes: vec![0.0, 0.75, 1.5],
-            adhesion_range: super::model::ADHESION_RANGE,
-            shear_strength_nodes: vec![0.0, 0.004, 0.008],
-            tip_lz: 0.9,
-            refinements: 3,
-            refine_tolerance: 0.1,
-            refine_spacing: 0.01,
-            candidate_node_spacing: 0.05,
-            evidence_bic: 10.0,
-            min_gap_reduction: 0.2,
-            noise_factor: 2.0,
-        }
-    }
-}
-
-pub(super) fn bic(m: &Misfit, k: usize) -> f64 {
-    let n = m.n as f64;
-    n * (m.sse / n).ln() + k as f64 * n.ln()
-}
-
-pub(super) fn aic(m: &Misfit, k: usize) -> f64 {
-    let n = m.n as f64;
-    n * (m.sse / n).ln() + 2.0 * k as f64
-}
-
-fn total(v: &[Misfit]) -> Misfit {
-    v.iter().fold(Misfit::default(), |a, b| a + *b)
-}
-
-/// One request per configuration (those `only` keeps) and point, points
-/// outer.
-pub(super) fn requests(
-    obs: &[Observed],
-    points: &[ModelPoint],
-    only: impl Fn(&Observed) -> bool,
-) -> Vec<Request> {
-    points
-        .iter()
-        .flat_map(|&point| {
-            obs.iter().filter(|o| only(o)).map(move |o| Request {
-                config: o.config,
-                point,
-                u_max: o.travel,
-            })
-        })
-        .collect()
-}
 
 /// Prediction straight from simulated curves (no scaling): the
 /// confirmation runs, at the fitted G.
@@ -153,41 +53,6 @@ fn unscaled(obs: &[Observed], sims: &[SimCurve]) -> anyhow::Result<Prediction> {
             Ok((c.shear, c.normal))
         })
         .collect()
-}
-
-/// The fitted candidate: its surface, optimum and figures.
-pub(super) struct Fit {
-    pub(super) mu: f64,
-    pub(super) p: f64,
-    pub(super) scale: f64,
-    pub(super) misfit: Misfit,
-    pub(super) per_config: Vec<Misfit>,
-    /// The prediction at the optimum.
-    pub(super) prediction: Prediction,
-    pub(super) se: (f64, f64),
-    pub(super) at_edge: bool,
-}
-
-pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
-    let (mu, p, _) = s.minimise(|a, b| s.misfit(obs, a, b).sse);
-    let pred = s.predict(mu, p);
-    let per_config = misfits(obs, &pred);
-    let (m0, m1) = (s.mu[0], s.mu[s.mu.len() - 1]);
-    let p1 = s.p[s.p.len() - 1];
-    let span = m1 - m0;
-    let at_edge = mu < m0 + 0.01 * span
-        || mu > m1 - 0.01 * span
-        || (s.p.len() > 1 && p > p1 - 0.01 * (p1 - s.p[0]));
-    Fit {
-        mu,
-        p,
-        scale: s.scale(mu, p),
-        misfit: total(&per_config),
-        per_config,
-        prediction: pred,
-        se: s.standard_errors(obs, mu, p, k),
-        at_edge,
-    }
 }
 
 /// Runs the workflow on `obs`: calibration runs with `calibration`,
@@ -463,34 +328,4 @@ pub fn run(
         configurations,
         settings: format!("{settings:?}"),
     })
-}
-
-fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
-    let mut m = BTreeMap::new();
-    m.insert("mu".into(), ParameterValue::new(f.mu, f.se.0, "1"));
-    m.insert(
-        "shear_modulus".into(),
-        ParameterValue::new(f.scale * g_ref, f64::NAN, "MPa"),
-    );
-    m
-}
-
-pub(super) fn fit_parameters(
-    effect: Effect,
-    f: &Fit,
-    g_ref: f64,
-) -> BTreeMap<String, ParameterValue> {
-    let mut m = fit_parameters_base(f, g_ref);
-    if let Some((name, units)) = effect.parameter() {
-        m.insert(
-            name.into(),
-            ParameterValue::new(f.scale * f.p, f.scale * f.se.1, units),
-        );
-    } else {
-        m.insert(
-            "tip_contact".into(),
-            ParameterValue::new(1.0, 0.0, "switch"),
-        );
-    }
-    m
 }

@@ -14,9 +14,9 @@
 //! again reuses every finished simulation by content hash.
 
 use super::{parse_id, ApiError, AppState};
-use crate::discrepancy::service::QueueModel;
 use crate::discrepancy::{observe, report, run as run_workflow, Settings};
 use crate::measured::MeasuredRun;
+use crate::queue_model::QueueModel;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{Path, State};

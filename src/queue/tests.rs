@@ -5,8 +5,8 @@
 use super::store::{self, NewSweep};
 use super::{Completion, JobQueue, LeaseStatus, Progress, SqliteQueue};
 use crate::config::Settings;
+use crate::data_dir::DataDir;
 use crate::params::JobParams;
-use crate::startup::open_database;
 use std::time::Duration;
 
 async fn queue_with(jobs: Vec<JobParams>) -> (tempfile::TempDir, SqliteQueue, Vec<i64>) {
@@ -15,7 +15,7 @@ async fn queue_with(jobs: Vec<JobParams>) -> (tempfile::TempDir, SqliteQueue, Ve
         data_dir: dir.path().to_path_buf(),
         ..Settings::default()
     };
-    let db = open_database(&settings).await.unwrap();
+    let db = DataDir::open(&settings).await.unwrap().db;
     let new = NewSweep {
         name: "t".into(),
         spec_json: "{}".into(),

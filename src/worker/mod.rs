@@ -2,7 +2,8 @@
 //! with one solver thread, so the solves never keep more than `cores` CPU
 //! cores busy (the async runtime's own threads only wait on I/O). Solves
 //! run on tokio's blocking pool (`spawn_blocking`), never on the async
-//! worker threads. The pool talks to the queue only through [`JobQueue`].
+//! worker threads. The pool talks to the queue only through
+//! [`JobQueue`](crate::queue::JobQueue).
 //!
 //! Why one solver thread per job and `cores` jobs at once, rather than one
 //! job on `cores` threads: a sweep has many independent jobs, and the
@@ -10,14 +11,14 @@
 //! on coarse meshes, so jobs in parallel give the most jobs per hour.
 
 mod job;
+mod pool;
 
-use crate::queue::JobQueue;
+pub use pool::run_pool;
+
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::{watch, Notify, Semaphore};
-use tokio::task::JoinSet;
+use tokio::sync::{watch, Notify};
 
 /// How the pool works.
 #[derive(Clone, Debug)]
@@ -61,60 +62,4 @@ impl PoolHandle {
 pub(crate) async fn stopped(rx: &mut watch::Receiver<bool>) {
     // A dropped sender means the server is gone: treat as stop.
     let _ = rx.wait_for(|&v| v).await;
-}
-
-/// Runs the pool until `shutdown.stop_claiming`; then waits for its jobs
-/// (which finish, or are given back once `abort_running` is set).
-pub async fn run_pool<Q: JobQueue>(
-    queue: Q,
-    settings: PoolSettings,
-    handle: Arc<PoolHandle>,
-    shutdown: Shutdown,
-) {
-    let slots = Arc::new(Semaphore::new(settings.cores));
-    let mut stop = shutdown.stop_claiming.clone();
-    let mut jobs = JoinSet::new();
-    loop {
-        while jobs.try_join_next().is_some() {}
-        let permit = tokio::select! {
-            p = slots.clone().acquire_owned() => p.expect("the semaphore is never closed"),
-            () = stopped(&mut stop) => break,
-        };
-        match queue.claim(&settings.worker).await {
-            Ok(Some(claimed)) => {
-                tracing::info!(
-                    job = claimed.lease.job_id,
-                    attempt = claimed.lease.attempt,
-                    "claimed"
-                );
-                let (q, s, h, abort) = (
-                    queue.clone(),
-                    settings.clone(),
-                    handle.clone(),
-                    shutdown.abort_running.clone(),
-                );
-                jobs.spawn(async move {
-                    h.busy.fetch_add(1, Ordering::Relaxed);
-                    job::run_job(q, claimed, &s, abort).await;
-                    h.busy.fetch_sub(1, Ordering::Relaxed);
-                    drop(permit);
-                });
-            }
-            Ok(None) => {
-                drop(permit);
-                tokio::select! {
-                    () = handle.wake.notified() => {}
-                    () = tokio::time::sleep(settings.poll_interval) => {}
-                    () = stopped(&mut stop) => break,
-                }
-            }
-            Err(e) => {
-                drop(permit);
-                tracing::error!("claiming a job: {e}");
-                tokio::time::sleep(settings.poll_interval).await;
-            }
-        }
-    }
-    tracing::info!(running = jobs.len(), "pool stopped claiming");
-    while jobs.join_next().await.is_some() {}
 }

@@ -1,22 +1,22 @@
-//! The workflow's simulations on the service's machinery: a batch of
-//! requests becomes one sweep (explicit cases) in the SQLite queue; jobs
-//! whose content hash matches a finished job reuse its result; the worker
-//! pool runs the rest (`cores` at once, one solver thread each); the
-//! histories are read back from the HDF5 result files.
+//! The discrepancy workflow's simulations on the service's machinery
+//! ([`ForceModel`] over the queue): a batch of requests becomes one sweep
+//! (explicit cases) in the SQLite queue; jobs whose content hash matches a
+//! finished job reuse its result; the worker pool runs the rest (`cores` at
+//! once, one solver thread each); the histories are read back from the
+//! HDF5 result files.
 //!
 //! [`QueueModel`] only submits and waits, so it works beside a running
 //! `spp serve` (the HTTP route) as well as with the in-process pool of
-//! [`LocalService`] (`spp discrepancy`, `spp synth`). Its methods block:
-//! call them from a blocking thread, never on the async runtime.
+//! [`crate::local_service::LocalService`] (`spp discrepancy`, `spp synth`).
+//! Its methods block: call them from a blocking thread, never on the async
+//! runtime.
 
-use super::model::{ForceModel, Request, SimCurve};
-use crate::config::Settings;
+use crate::discrepancy::model::{ForceModel, Request, SimCurve};
 use crate::params::JobParams;
 use crate::queue::store::{self, NewSweep};
-use crate::queue::{JobState, SqliteQueue};
+use crate::queue::JobState;
 use crate::results::reader::read_history;
-use crate::startup::open_database;
-use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
+use crate::worker::PoolHandle;
 use anyhow::Context;
 use sha2::{Digest, Sha256};
 use sqlx::SqlitePool;
@@ -24,7 +24,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
-use tokio::sync::watch;
 
 /// Progress callback: (fraction of the workflow done, what it is doing).
 pub type ProgressFn = Box<dyn FnMut(f64, &str) + Send>;
@@ -226,92 +225,5 @@ impl ForceModel for QueueModel {
         if let Some(p) = self.progress.as_mut() {
             p(fraction, stage);
         }
-    }
-}
-
-/// A data directory with the queue and an in-process worker pool, like
-/// `spp serve` without HTTP: for the command-line workflow.
-pub struct LocalService {
-    pub db: SqlitePool,
-    pub settings: Settings,
-    pub handle: Arc<PoolHandle>,
-    stop: watch::Sender<bool>,
-    abort: watch::Sender<bool>,
-    pool: tokio::task::JoinHandle<()>,
-    _lock: std::fs::File,
-}
-
-impl LocalService {
-    /// Opens (creating) `settings.data_dir` and starts `settings.cores`
-    /// pool slots on the current runtime.
-    pub async fn start(settings: Settings) -> anyhow::Result<LocalService> {
-        for dir in [settings.results_dir(), settings.tmp_dir()] {
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let lock_path = settings.data_dir.join("spp.lock");
-        let lock = std::fs::File::create(&lock_path)
-            .with_context(|| format!("creating {}", lock_path.display()))?;
-        lock.try_lock().map_err(|_| {
-            anyhow::anyhow!(
-                "another process (`spp serve`?) is using {}; pass another --data-dir",
-                settings.data_dir.display()
-            )
-        })?;
-        let db = open_database(&settings).await?;
-        let worker = format!("local:{}:discrepancy", std::process::id());
-        let queue = SqliteQueue::new(db.clone());
-        queue.reap(settings.lease_timeout, true, &worker).await?;
-        let handle = Arc::new(PoolHandle::default());
-        let (stop, stop_rx) = watch::channel(false);
-        let (abort, abort_rx) = watch::channel(false);
-        let pool = tokio::spawn(worker::run_pool(
-            queue,
-            PoolSettings {
-                cores: settings.cores,
-                results_dir: settings.results_dir(),
-                progress_interval: settings.progress_interval,
-                poll_interval: Duration::from_millis(250),
-                frame_stride: settings.frame_stride,
-                worker,
-            },
-            handle.clone(),
-            Shutdown {
-                stop_claiming: stop_rx,
-                abort_running: abort_rx,
-            },
-        ));
-        Ok(LocalService {
-            db,
-            settings,
-            handle,
-            stop,
-            abort,
-            pool,
-            _lock: lock,
-        })
-    }
-
-    /// A model on this service with the given mesh.
-    pub fn model(&self, mesh: (f64, f64), name: &str) -> QueueModel {
-        let mut m = QueueModel::new(
-            self.db.clone(),
-            self.settings.results_dir(),
-            Handle::current(),
-            mesh,
-            name,
-        );
-        m.wake = Some(self.handle.clone());
-        m
-    }
-
-    /// Stops claiming and waits for running jobs; with `abort`, stops them
-    /// too (they go back to the queue).
-    pub async fn stop(self, abort: bool) {
-        let _ = self.stop.send(true);
-        if abort {
-            let _ = self.abort.send(true);
-        }
-        let _ = self.pool.await;
-        self.db.close().await;
     }
 }
