@@ -17,5 +17,6 @@ pub mod results;
 pub mod simulation;
 pub mod startup;
 pub mod sweep;
+pub mod text;
 pub mod vtu;
 pub mod worker;

@@ -3,7 +3,8 @@
 //! normal force) and of a sweep (the jobs' curves overlaid, as in the
 //! paper's Fig. 4). NaN values break a curve.
 
-use std::fmt::Write;
+use crate::text;
+use std::fmt::{self, Write};
 
 /// One curve.
 pub struct Series<'a> {
@@ -66,38 +67,70 @@ fn range<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     }
 }
 
+/// The plotting area: data ranges and the size in pixels between the margins.
+struct Frame {
+    x: (f64, f64),
+    y: (f64, f64),
+    width: f64,
+    height: f64,
+}
+
+impl Frame {
+    fn sx(&self, x: f64) -> f64 {
+        LEFT + (x - self.x.0) / (self.x.1 - self.x.0) * self.width
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        TOP + self.height - (y - self.y.0) / (self.y.1 - self.y.0) * self.height
+    }
+}
+
 /// The plot as an SVG document.
 pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
-    let (x0, x1) = range(series.iter().flat_map(|s| s.x.iter()));
-    let (y0, y1) = range(series.iter().flat_map(|s| s.y.iter()).chain([0.0].iter()));
-    let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
-    let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
-    let sy = |y: f64| TOP + ph - (y - y0) / (y1 - y0) * ph;
-    let mut s = String::new();
-    let _ = write!(
+    let f = Frame {
+        x: range(series.iter().flat_map(|s| s.x.iter())),
+        y: range(series.iter().flat_map(|s| s.y.iter()).chain([0.0].iter())),
+        width: W - LEFT - RIGHT,
+        height: H - TOP - BOTTOM,
+    };
+    text::build(|s| {
+        axes(s, &f, title, x_label, y_label)?;
+        for (i, c) in series.iter().enumerate() {
+            curve(s, &f, i, c)?;
+        }
+        s.push_str("</svg>\n");
+        Ok(())
+    })
+}
+
+/// The document's head, the title, the grid with its tick labels, the
+/// frame and the axis labels.
+fn axes(s: &mut String, f: &Frame, title: &str, x_label: &str, y_label: &str) -> fmt::Result {
+    let (pw, ph) = (f.width, f.height);
+    write!(
         s,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = write!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
-    let _ = write!(
+    )?;
+    write!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#)?;
+    write!(
         s,
         r#"<text x="{}" y="24" text-anchor="middle" font-size="15">{}</text>"#,
         W / 2.0,
         escape(title)
-    );
-    for t in ticks(x0, x1) {
-        let x = sx(t);
-        let _ = write!(
+    )?;
+    for t in ticks(f.x.0, f.x.1) {
+        let x = f.sx(t);
+        write!(
             s,
             r##"<line x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
             TOP + ph,
             TOP + ph + 16.0,
             fmt_tick(t)
-        );
+        )?;
     }
-    for t in ticks(y0, y1) {
-        let y = sy(t);
-        let _ = write!(
+    for t in ticks(f.y.0, f.y.1) {
+        let y = f.sy(t);
+        write!(
             s,
             r##"<line x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="{}"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
             LEFT + pw,
@@ -105,68 +138,70 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>
             LEFT - 6.0,
             y + 4.0,
             fmt_tick(t)
-        );
+        )?;
     }
-    let _ = write!(
+    write!(
         s,
         r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-    );
-    let _ = write!(
+    )?;
+    write!(
         s,
         r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
         LEFT + pw / 2.0,
         H - 18.0,
         escape(x_label)
-    );
-    let _ = write!(
+    )?;
+    write!(
         s,
         r#"<text transform="translate(20 {:.1}) rotate(-90)" text-anchor="middle">{}</text>"#,
         TOP + ph / 2.0,
         escape(y_label)
-    );
-    for (i, c) in series.iter().enumerate() {
-        let dash = if c.dashed {
-            r#" stroke-dasharray="6 4""#
+    )?;
+    Ok(())
+}
+
+/// Series `i`: its path (NaN, no value, splits it into pieces) and its
+/// legend entry.
+fn curve(s: &mut String, f: &Frame, i: usize, c: &Series<'_>) -> fmt::Result {
+    let dash = if c.dashed {
+        r#" stroke-dasharray="6 4""#
+    } else {
+        ""
+    };
+    let mut d = String::new();
+    let mut pen_down = false;
+    for (&x, &y) in c.x.iter().zip(c.y) {
+        if x.is_finite() && y.is_finite() {
+            write!(
+                d,
+                "{}{:.1},{:.1} ",
+                if pen_down { "L" } else { "M" },
+                f.sx(x),
+                f.sy(y)
+            )?;
+            pen_down = true;
         } else {
-            ""
-        };
-        // NaN (no value) splits the curve into pieces.
-        let mut d = String::new();
-        let mut pen_down = false;
-        for (&x, &y) in c.x.iter().zip(c.y) {
-            if x.is_finite() && y.is_finite() {
-                let _ = write!(
-                    d,
-                    "{}{:.1},{:.1} ",
-                    if pen_down { "L" } else { "M" },
-                    sx(x),
-                    sy(y)
-                );
-                pen_down = true;
-            } else {
-                pen_down = false;
-            }
+            pen_down = false;
         }
-        let _ = write!(
-            s,
-            r#"<path d="{}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
-            d.trim_end(),
-            c.color
-        );
-        let ly = TOP + 16.0 + 16.0 * i as f64;
-        let _ = write!(
-            s,
-            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
-            LEFT + 10.0,
-            LEFT + 34.0,
-            c.color,
-            LEFT + 40.0,
-            ly + 4.0,
-            escape(&c.label)
-        );
     }
-    s.push_str("</svg>\n");
-    s
+    write!(
+        s,
+        r#"<path d="{}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
+        d.trim_end(),
+        c.color
+    )?;
+    let ly = TOP + 16.0 + 16.0 * i as f64;
+    write!(
+        s,
+        r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
+        LEFT + 10.0,
+        LEFT + 34.0,
+        c.color,
+        LEFT + 40.0,
+        ly + 4.0,
+        escape(&c.label)
+    )?;
+    Ok(())
 }
 
 fn fmt_tick(t: f64) -> String {

@@ -7,10 +7,11 @@
 use super::model::Effect;
 use super::observed::Phase;
 use crate::plot::{line_plot, Series, PALETTE};
+use crate::text;
 use anyhow::Context;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 use std::path::Path;
 
 /// A fitted value with its standard error (None where not estimated).
@@ -195,47 +196,69 @@ pub struct Report {
     pub settings: String,
 }
 
-fn fmt(v: Option<f64>) -> String {
+fn or_dash(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.3}"))
 }
 
 /// `report.md`.
 pub fn markdown(r: &Report) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "# Discrepancy report\n");
-    let _ = writeln!(
+    text::build(|s| {
+        summary(s, r)?;
+        parameters(s, r)?;
+        disagreement(s, r)?;
+        candidates(s, r)?;
+        gaps(s, r)?;
+        writeln!(s, "\nSettings: `{}`", r.settings)
+    })
+}
+
+/// The verdict, the overall gaps and the baseline's refinements.
+fn summary(s: &mut String, r: &Report) -> fmt::Result {
+    writeln!(s, "# Discrepancy report\n")?;
+    writeln!(
         s,
         "**Verdict: {}.** Overall gap (RMS force residual over RMS force) {:.4} with the \
          baseline, {:.4} with the final model; the measurement noise alone leaves {:.4}.\n",
         r.verdict, r.gap_before, r.gap_after, r.noise_gap
-    );
+    )?;
     if !r.verdict_note.is_empty() {
-        let _ = writeln!(s, "{}\n", r.verdict_note);
+        writeln!(s, "{}\n", r.verdict_note)?;
     }
     for note in &r.baseline_refinements {
-        let _ = writeln!(s, "- baseline refinement at {note}");
+        writeln!(s, "- baseline refinement at {note}")?;
     }
-    let _ = writeln!(
+    Ok(())
+}
+
+/// The fitted parameters with their standard errors.
+fn parameters(s: &mut String, r: &Report) -> fmt::Result {
+    writeln!(
         s,
         "## Parameters\n\n| name | value | standard error | units |\n|---|---|---|---|"
-    );
+    )?;
     for (k, v) in &r.parameters {
-        let _ = writeln!(
+        writeln!(
             s,
             "| {k} | {:.5} | {} | {} |",
             v.value,
-            fmt(v.uncertainty),
+            or_dash(v.uncertainty),
             v.units
-        );
+        )?;
     }
-    let _ = writeln!(
+    writeln!(
         s,
         "\nStandard errors come from the curvature of the residual sum of squares and treat \
          the grid points as independent; the residuals are correlated along each curve, so \
          they are lower bounds.\n"
-    );
-    let _ = writeln!(s, "## Where the baseline disagrees\n");
-    let _ = writeln!(
+    )?;
+    Ok(())
+}
+
+/// Where the baseline disagrees: per configuration and phase, and the
+/// signatures.
+fn disagreement(s: &mut String, r: &Report) -> fmt::Result {
+    writeln!(s, "## Where the baseline disagrees\n")?;
+    writeln!(
         s,
         "Largest structural misfit (the baseline at each configuration's own best mu): {} in \
          phase `{}` ({:.3} of its RMS force). The table shows the calibrated baseline (one mu \
@@ -243,15 +266,15 @@ pub fn markdown(r: &Report) -> String {
         r.locate.largest_configuration,
         r.locate.largest_phase.name(),
         r.locate.largest_value
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         s,
         "| run | l_x | H_c | own best mu | gap at own mu | gap | rise to A | A to B | past B \
          | separation |\n|---|---|---|---|---|---|---|---|---|---|"
-    );
+    )?;
     for (c, cfg) in r.configurations.iter().enumerate() {
         let p = &r.locate.phases[c];
-        let _ = writeln!(
+        writeln!(
             s,
             "| {} | {} | {} | {:.3} | {:.4} | {:.4} | {} | {} | {} | {} |",
             cfg.name,
@@ -260,30 +283,35 @@ pub fn markdown(r: &Report) -> String {
             cfg.best_mu,
             r.locate.own_mu_gaps[c],
             r.locate.gaps[c],
-            fmt(p[0]),
-            fmt(p[1]),
-            fmt(p[2]),
-            fmt(p[3])
-        );
+            or_dash(p[0]),
+            or_dash(p[1]),
+            or_dash(p[2]),
+            or_dash(p[3])
+        )?;
     }
-    let _ = writeln!(s, "\nSignatures:\n");
+    writeln!(s, "\nSignatures:\n")?;
     for sig in &r.locate.signatures {
         let mark = if sig.present { "present" } else { "absent" };
-        let _ = writeln!(s, "- `{:?}` {mark}: {}", sig.kind, sig.text);
+        writeln!(s, "- `{:?}` {mark}: {}", sig.kind, sig.text)?;
     }
-    let _ = writeln!(
+    Ok(())
+}
+
+/// The ranked candidates.
+fn candidates(s: &mut String, r: &Report) -> fmt::Result {
+    writeln!(
         s,
         "\n## Candidates\n\nDelta BIC and the gap ratio compare each candidate with the baseline \
          on the points both predict.\n\n| rank | effect | gap | gap / baseline's | Delta BIC | \
          parameters | note |\n|---|---|---|---|---|---|---|"
-    );
+    )?;
     for (i, c) in r.ranking.iter().enumerate() {
         let params: Vec<String> = c
             .parameters
             .iter()
             .map(|(k, v)| format!("{k} = {:.4}", v.value))
             .collect();
-        let _ = writeln!(
+        writeln!(
             s,
             "| {} | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
             i + 1,
@@ -293,21 +321,25 @@ pub fn markdown(r: &Report) -> String {
             c.delta_bic,
             params.join(", "),
             c.note
-        );
+        )?;
     }
-    let _ = writeln!(
+    Ok(())
+}
+
+/// The gaps of the confirmation runs per configuration.
+fn gaps(s: &mut String, r: &Report) -> fmt::Result {
+    writeln!(
         s,
         "\n## Gap per configuration (confirmation runs)\n\n| run | before | after |\n|---|---|---|"
-    );
+    )?;
     for cfg in &r.configurations {
-        let _ = writeln!(
+        writeln!(
             s,
             "| {} | {:.4} | {:.4} |",
             cfg.name, cfg.gap_before, cfg.gap_after
-        );
+        )?;
     }
-    let _ = writeln!(s, "\nSettings: `{}`", r.settings);
-    s
+    Ok(())
 }
 
 fn values(v: &[Option<f64>]) -> Vec<f64> {

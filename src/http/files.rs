@@ -10,12 +10,13 @@ use crate::queue::state::JobState;
 use crate::queue::store::{self, JobRow};
 use crate::results::bundle::{write_sweep_bundle, BundleJob};
 use crate::results::reader::{read_history, History};
+use crate::text;
 use axum::body::Body;
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde_json::Value;
-use std::fmt::Write;
+use std::fmt::{self, Write};
 use std::path::PathBuf;
 use tokio_util::io::ReaderStream;
 
@@ -107,23 +108,29 @@ fn csv_value(v: f64) -> String {
     }
 }
 
+/// The history as CSV: a header of `name (units)`, then one line per
+/// increment.
+fn history_csv(out: &mut String, h: &History) -> fmt::Result {
+    let names: Vec<String> = h
+        .columns
+        .iter()
+        .map(|c| format!("{} ({})", c.name, c.units))
+        .collect();
+    writeln!(out, "{}", names.join(","))?;
+    for i in 0..h.n_increments() {
+        let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
+        writeln!(out, "{}", row.join(","))?;
+    }
+    Ok(())
+}
+
 pub async fn job_history(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = find(&state, &id).await?;
     let h = history(result_path(&state, &job)?).await?;
-    let mut out = String::new();
-    let names: Vec<String> = h
-        .columns
-        .iter()
-        .map(|c| format!("{} ({})", c.name, c.units))
-        .collect();
-    let _ = writeln!(out, "{}", names.join(","));
-    for i in 0..h.n_increments() {
-        let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
-        let _ = writeln!(out, "{}", row.join(","));
-    }
+    let out = text::build(|out| history_csv(out, &h));
     let headers = [
         (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
         (

@@ -6,6 +6,7 @@
 //! comments; blank lines are skipped. A folder of such files is one data
 //! set.
 
+use crate::text;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -233,18 +234,19 @@ impl MeasuredRun {
     /// The file's text: header lines, then `u, shear, normal` per line
     /// (what [`MeasuredRun::parse`] reads back).
     pub fn to_text(&self) -> String {
-        let mut s = String::new();
-        for (k, v) in &self.header {
-            let _ = writeln!(s, "# {k} = {v}");
-        }
-        for i in 0..self.displacement.len() {
-            let _ = writeln!(
-                s,
-                "{:.5}, {:.6e}, {:.6e}",
-                self.displacement[i], self.shear[i], self.normal[i]
-            );
-        }
-        s
+        text::build(|s| {
+            for (k, v) in &self.header {
+                writeln!(s, "# {k} = {v}")?;
+            }
+            for i in 0..self.displacement.len() {
+                writeln!(
+                    s,
+                    "{:.5}, {:.6e}, {:.6e}",
+                    self.displacement[i], self.shear[i], self.normal[i]
+                )?;
+            }
+            Ok(())
+        })
     }
 }
 

@@ -14,6 +14,7 @@
 
 use super::dat::DatBlock;
 use super::inp::{write_mesh, write_node_set, ElementType};
+use crate::text;
 use spp_solver::element::solid::Formulation;
 use spp_solver::linalg::SparseCholesky;
 use spp_solver::material::NeoHooke;
@@ -22,7 +23,7 @@ use spp_solver::nonlinear::{
     solve_incrementally, Control, IncrementReport, IncrementSettings, NewtonSettings, SolveError,
 };
 use spp_solver::problem::{prescribe, Problem};
-use std::fmt::Write;
+use std::fmt::{self, Write};
 
 pub const RADIUS: f64 = 1.0;
 pub const LENGTH: f64 = 12.0;
@@ -143,39 +144,41 @@ impl Cantilever {
     /// The deck: mesh, `BASE` clamped, the tip loads as `*CLOAD`, U of
     /// `TIP` printed, one `*STATIC` increment with NLGEOM.
     pub fn deck(&self, element: ElementType) -> String {
-        let mut o = String::new();
+        text::build(|o| self.write_deck(o, element))
+    }
+
+    fn write_deck(&self, o: &mut String, element: ElementType) -> fmt::Result {
         let (c10, d1) = (
             0.5 * self.material.shear_modulus,
             2.0 / self.material.bulk_modulus,
         );
-        let _ = writeln!(o, "*HEADING");
-        let _ = writeln!(
+        writeln!(o, "*HEADING")?;
+        writeln!(
             o,
             "spp locking check: clamped cylinder R = {RADIUS}, L = {LENGTH} mm, tip shear {:.6e} N",
             self.force
-        );
-        write_mesh(&mut o, &self.mesh, element);
-        write_node_set(&mut o, "BASE", &self.mesh.node_sets["base"]);
+        )?;
+        write_mesh(o, &self.mesh, element)?;
+        write_node_set(o, "BASE", &self.mesh.node_sets["base"])?;
         let tip: Vec<usize> = self.tip_weights.iter().map(|&(n, _)| n).collect();
-        write_node_set(&mut o, "TIP", &tip);
-        let _ = writeln!(o, "*MATERIAL, NAME=PDMS");
-        let _ = writeln!(o, "*HYPERELASTIC, NEO HOOKE");
-        let _ = writeln!(o, "{c10:.9e}, {d1:.9e}");
-        let _ = writeln!(o, "*SOLID SECTION, ELSET=BODY0, MATERIAL=PDMS");
-        let _ = writeln!(o, "*BOUNDARY");
-        let _ = writeln!(o, "BASE, 1, 3");
-        let _ = writeln!(o, "*STEP, NLGEOM");
-        let _ = writeln!(o, "*STATIC");
-        let _ = writeln!(o, "1., 1., 1e-3, 1.");
-        let _ = writeln!(o, "*CLOAD");
+        write_node_set(o, "TIP", &tip)?;
+        writeln!(o, "*MATERIAL, NAME=PDMS")?;
+        writeln!(o, "*HYPERELASTIC, NEO HOOKE")?;
+        writeln!(o, "{c10:.9e}, {d1:.9e}")?;
+        writeln!(o, "*SOLID SECTION, ELSET=BODY0, MATERIAL=PDMS")?;
+        writeln!(o, "*BOUNDARY")?;
+        writeln!(o, "BASE, 1, 3")?;
+        writeln!(o, "*STEP, NLGEOM")?;
+        writeln!(o, "*STATIC")?;
+        writeln!(o, "1., 1., 1e-3, 1.")?;
+        writeln!(o, "*CLOAD")?;
         let total = self.tip_area();
         for &(n, a) in &self.tip_weights {
-            let _ = writeln!(o, "{}, 1, {:.12e}", n + 1, self.force * a / total);
+            writeln!(o, "{}, 1, {:.12e}", n + 1, self.force * a / total)?;
         }
-        let _ = writeln!(o, "*NODE PRINT, NSET=TIP");
-        let _ = writeln!(o, "U");
-        let _ = writeln!(o, "*END STEP");
-        o
+        writeln!(o, "*NODE PRINT, NSET=TIP")?;
+        writeln!(o, "U")?;
+        writeln!(o, "*END STEP")
     }
 
     /// The peer's area-averaged tip u_x from its last printed `TIP` block.

@@ -11,7 +11,8 @@
 //! are given on the common range (the fair comparison when one code stopped
 //! early, at a snap it could not pass) and over each whole run. Forces in N.
 
-use std::fmt::Write;
+use crate::text;
+use std::fmt::{self, Write};
 
 /// Points of the RMS quadrature over the common range.
 pub const SAMPLES: usize = 2001;
@@ -184,39 +185,46 @@ pub fn markdown(
     peer: &Timing,
     peer_name: &str,
 ) -> String {
-    let mut o = String::new();
-    let _ = writeln!(o, "### {title}\n");
-    let _ = writeln!(o, "| | spp | {peer_name} | difference |");
-    let _ = writeln!(o, "|---|---|---|---|");
+    text::build(|o| {
+        writeln!(o, "### {title}\n")?;
+        writeln!(o, "| | spp | {peer_name} | difference |")?;
+        writeln!(o, "|---|---|---|---|")?;
+        forces(o, c)?;
+        timings(o, spp, peer, peer_name)
+    })
+}
+
+/// The rows of the forces: peaks, how far each code got, RMS differences.
+fn forces(o: &mut String, c: &Comparison) -> fmt::Result {
     let pct = |p: f64, s: f64| 100.0 * (p - s) / s;
     let (sc, pc) = (&c.spp_common, &c.peer_common);
-    let _ = writeln!(
+    writeln!(
         o,
         "| peak F_s on the common range (N) | {:.4} | {:.4} | {:+.1}% |",
         sc.peak_shear_force, pc.peak_shear_force, c.peak_shear_difference_percent
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| u at that peak (mm) | {:.3} | {:.3} | {:+.3} mm |",
         sc.u_at_peak_shear,
         pc.u_at_peak_shear,
         pc.u_at_peak_shear - sc.u_at_peak_shear
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| peak F_n on the common range (N) | {:.4} | {:.4} | {:+.1}% |",
         sc.peak_normal_force,
         pc.peak_normal_force,
         pct(pc.peak_normal_force, sc.peak_normal_force)
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| u at that peak (mm) | {:.3} | {:.3} | {:+.3} mm |",
         sc.u_at_peak_normal,
         pc.u_at_peak_normal,
         pc.u_at_peak_normal - sc.u_at_peak_normal
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| peak F_s, F_n of the whole run (N) at u (mm) | {:.4} at {:.3}, {:.4} at {:.3} | {:.4} at {:.3}, {:.4} at {:.3} | |",
         c.spp.peak_shear_force,
@@ -227,41 +235,46 @@ pub fn markdown(
         c.peer.u_at_peak_shear,
         c.peer.peak_normal_force,
         c.peer.u_at_peak_normal
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| last u reached (mm), increments | {:.3}, {} | {:.3}, {} | |",
         c.spp.last_u, c.spp.increments, c.peer.last_u, c.peer.increments
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| RMS difference of F_s on u in [{:.2}, {:.2}] mm | | | {:.1}% of spp's peak |",
         c.u_common.0, c.u_common.1, c.rms_shear_percent
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| RMS difference of F_n on the same range | | | {:.1}% of spp's peak |",
         c.rms_normal_percent
-    );
+    )?;
+    Ok(())
+}
+
+/// The rows of the timings and the load averages.
+fn timings(o: &mut String, spp: &Timing, peer: &Timing, peer_name: &str) -> fmt::Result {
     let ratio = |s: Option<f64>, p: Option<f64>| match (s, p) {
         (Some(s), Some(p)) if s > 0.0 => format!("{peer_name} / spp = {:.2}", p / s),
         _ => "-".into(),
     };
-    let _ = writeln!(
+    writeln!(
         o,
         "| wall time (s), 2 threads | {} | {} | {} |",
         opt(spp.seconds, 1),
         opt(peer.seconds, 1),
         ratio(spp.seconds, peer.seconds)
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| CPU time, user + system (s) | {} | {} | {} |",
         opt(spp.cpu_seconds, 1),
         opt(peer.cpu_seconds, 1),
         ratio(spp.cpu_seconds, peer.cpu_seconds)
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "| load average at start | {} | {} | |",
         if spp.load.is_empty() { "-" } else { &spp.load },
@@ -270,8 +283,8 @@ pub fn markdown(
         } else {
             &peer.load
         }
-    );
-    o
+    )?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -36,10 +36,11 @@
 //! interfacial shear strength tau0; [`job_deck`] refuses such jobs.
 
 use crate::params::JobParams;
+use crate::text;
 use spp_solver::mesh::{spp_mesh, Face, Mesh, MeshError};
 use spp_solver::spp::setup::interface_law;
 use spp_solver::spp::SppParams;
-use std::fmt::Write;
+use std::fmt::{self, Write};
 
 /// Hex8 face node lists of the C3D8 element for the face labels S1..S6, in
 /// the manuals' 1-based numbering: S1 = 1-2-3-4 (zeta = -1),
@@ -164,10 +165,12 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
         .trim_matches(|c| c == '{' || c == '}')
         .split(',')
         .collect();
-    let mut comment = String::new();
-    for chunk in fields.chunks(4) {
-        let _ = writeln!(comment, "** params: {}", chunk.join(", "));
-    }
+    let comment = text::build(|c| {
+        for chunk in fields.chunks(4) {
+            writeln!(c, "** params: {}", chunk.join(", "))?;
+        }
+        Ok(())
+    });
     let at = text
         .find("** Written by")
         .expect("deck has its comment lines");
@@ -176,19 +179,21 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
 }
 
 /// Writes `ids` (0-based) as 1-based data lines of at most 8 entries.
-fn id_lines(out: &mut String, ids: impl IntoIterator<Item = usize>) {
+fn id_lines(out: &mut String, ids: impl IntoIterator<Item = usize>) -> fmt::Result {
     let ids: Vec<usize> = ids.into_iter().collect();
     for chunk in ids.chunks(8) {
         let line: Vec<String> = chunk.iter().map(|i| (i + 1).to_string()).collect();
-        let _ = writeln!(out, "{}", line.join(", "));
+        writeln!(out, "{}", line.join(", "))?;
     }
+    Ok(())
 }
 
-fn surface(out: &mut String, name: &str, faces: &[Face]) {
-    let _ = writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT");
+fn surface(out: &mut String, name: &str, faces: &[Face]) -> fmt::Result {
+    writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT")?;
     for f in faces {
-        let _ = writeln!(out, "{}, {}", f.element + 1, face_label(f.local));
+        writeln!(out, "{}, {}", f.element + 1, face_label(f.local))?;
     }
+    Ok(())
 }
 
 fn face_set<'a>(mesh: &'a Mesh, name: &str) -> &'a [Face] {
@@ -203,60 +208,76 @@ fn node_set<'a>(mesh: &'a Mesh, name: &str) -> &'a [usize] {
         .map_or(&[], |nodes| nodes.as_slice())
 }
 
-fn interaction(out: &mut String, name: &str, penalty_normal: f64, mu: f64, stick_slope: f64) {
-    let _ = writeln!(out, "*SURFACE INTERACTION, NAME={name}");
-    let _ = writeln!(out, "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR");
-    let _ = writeln!(out, "{penalty_normal:.6e}");
+fn interaction(
+    out: &mut String,
+    name: &str,
+    penalty_normal: f64,
+    mu: f64,
+    stick_slope: f64,
+) -> fmt::Result {
+    writeln!(out, "*SURFACE INTERACTION, NAME={name}")?;
+    writeln!(out, "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR")?;
+    writeln!(out, "{penalty_normal:.6e}")?;
     // CalculiX needs mu > 0 on *FRICTION; mu = 0 is frictionless: no card.
     if mu > 0.0 {
-        let _ = writeln!(out, "*FRICTION");
-        let _ = writeln!(out, "{mu:.6e}, {stick_slope:.6e}");
+        writeln!(out, "*FRICTION")?;
+        writeln!(out, "{mu:.6e}, {stick_slope:.6e}")?;
     }
+    Ok(())
 }
 
 /// `*NODE` (set `NALL`) and one `*ELEMENT` block of type `element` per body
 /// id present (`ELSET=BODY<id>`), numbers 1-based.
-pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) {
-    let _ = writeln!(o, "*NODE, NSET=NALL");
+pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) -> fmt::Result {
+    writeln!(o, "*NODE, NSET=NALL")?;
     for (i, p) in mesh.nodes.iter().enumerate() {
-        let _ = writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2]);
+        writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2])?;
     }
     let bodies: std::collections::BTreeSet<u8> = mesh.element_body.iter().copied().collect();
     for body in bodies {
-        let _ = writeln!(o, "*ELEMENT, TYPE={}, ELSET=BODY{body}", element.keyword());
+        writeln!(o, "*ELEMENT, TYPE={}, ELSET=BODY{body}", element.keyword())?;
         for (e, conn) in mesh.elements.iter().enumerate() {
             if mesh.element_body[e] == body {
                 let nodes: Vec<String> = conn.iter().map(|n| (n + 1).to_string()).collect();
-                let _ = writeln!(o, "{}, {}", e + 1, nodes.join(", "));
+                writeln!(o, "{}, {}", e + 1, nodes.join(", "))?;
             }
         }
     }
+    Ok(())
 }
 
 /// Writes `ids` (0-based) as the 1-based data lines of `*NSET, NSET=name`.
-pub fn write_node_set(o: &mut String, name: &str, ids: &[usize]) {
-    let _ = writeln!(o, "*NSET, NSET={name}");
-    id_lines(o, ids.iter().copied());
+pub fn write_node_set(o: &mut String, name: &str, ids: &[usize]) -> fmt::Result {
+    writeln!(o, "*NSET, NSET={name}")?;
+    id_lines(o, ids.iter().copied())
 }
 
 /// The deck for `mesh` (an SPP mesh with its named sets) under `spp`.
 pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) -> String {
-    let mut o = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+    text::build(|o| {
+        o.reserve(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+        header(o, mesh, spp, heading)?;
+        write_mesh(o, mesh, options.element)?;
+        writeln!(o, "*ELSET, ELSET=EALL")?;
+        writeln!(o, "BODY0, BODY1")?;
+        sets(o, mesh, spp)?;
+        material(o, spp, options)?;
+        contact(o, spp)?;
+        step(o, spp, options)
+    })
+}
+
+/// `*HEADING` and the comment lines that say what the deck is.
+fn header(o: &mut String, mesh: &Mesh, spp: &SppParams, heading: &str) -> fmt::Result {
     let g = &spp.geometry;
-    let law = interface_law(spp);
-    let u_max = spp.u_max();
-    let (c10, d1) = (
-        0.5 * spp.shear_modulus,
-        2.0 / (spp.bulk_ratio * spp.shear_modulus),
-    );
-    let _ = writeln!(o, "*HEADING");
-    let _ = writeln!(o, "{heading}");
-    let _ = writeln!(
+    writeln!(o, "*HEADING")?;
+    writeln!(o, "{heading}")?;
+    writeln!(
         o,
         "** Written by spp {} (spp export-inp). Units: mm, N, MPa, s, t.",
         env!("CARGO_PKG_VERSION")
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "** l_x = {}, H_c = {} mm, L = {} mm, R = {} mm, s = {} mm, substrate element <= {} mm, y0 = {:.6} mm",
         g.lateral_overlap,
@@ -266,101 +287,119 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         g.mesh_size,
         g.max_substrate_element,
         g.initial_offset()
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "** {} nodes, {} elements; deck numbers = spp numbers + 1",
         mesh.n_nodes(),
         mesh.n_elements()
-    );
+    )
+}
 
-    write_mesh(&mut o, mesh, options.element);
-    let _ = writeln!(o, "*ELSET, ELSET=EALL");
-    let _ = writeln!(o, "BODY0, BODY1");
-
+/// The node sets of the boundary conditions and the contact surfaces.
+fn sets(o: &mut String, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
     let driven = node_set(mesh, "top_driven");
     for (name, nodes) in [
         ("BOTTOM_FIXED", node_set(mesh, "bottom_fixed")),
         ("TOP_DRIVEN", driven),
         ("DRIVER", &driven[..driven.len().min(1)]),
     ] {
-        write_node_set(&mut o, name, nodes);
+        write_node_set(o, name, nodes)?;
     }
-
     let pillar = |i: u8| -> Vec<Face> {
         [format!("pillar{i}_lateral"), format!("pillar{i}_tip")]
             .iter()
             .flat_map(|n| face_set(mesh, n).iter().copied())
             .collect()
     };
-    surface(&mut o, "PILLAR0", &pillar(0));
-    surface(&mut o, "PILLAR1", &pillar(1));
+    surface(o, "PILLAR0", &pillar(0))?;
+    surface(o, "PILLAR1", &pillar(1))?;
     if spp.tip_contact {
         for i in 0..=1 {
             surface(
-                &mut o,
+                o,
                 &format!("TIP{i}"),
                 face_set(mesh, &format!("pillar{i}_tip")),
-            );
+            )?;
             surface(
-                &mut o,
+                o,
                 &format!("SUBSTRATE{i}"),
                 face_set(mesh, &format!("substrate{i}_inner")),
-            );
+            )?;
         }
     }
+    Ok(())
+}
 
-    let _ = writeln!(
+/// The neo-Hookean material (with its density for dynamics) on every
+/// element.
+fn material(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
+    let (c10, d1) = (
+        0.5 * spp.shear_modulus,
+        2.0 / (spp.bulk_ratio * spp.shear_modulus),
+    );
+    writeln!(
         o,
         "** Compressible neo-Hooke: C10 = G/2, D1 = 2/K (G = {} MPa, K = {} G)",
         spp.shear_modulus, spp.bulk_ratio
-    );
-    let _ = writeln!(o, "*MATERIAL, NAME=PDMS");
-    let _ = writeln!(o, "*HYPERELASTIC, NEO HOOKE");
-    let _ = writeln!(o, "{c10:.9e}, {d1:.9e}");
+    )?;
+    writeln!(o, "*MATERIAL, NAME=PDMS")?;
+    writeln!(o, "*HYPERELASTIC, NEO HOOKE")?;
+    writeln!(o, "{c10:.9e}, {d1:.9e}")?;
     if options.procedure == Procedure::Dynamic {
-        let _ = writeln!(o, "*DENSITY");
-        let _ = writeln!(o, "{:.6e}", spp.density);
+        writeln!(o, "*DENSITY")?;
+        writeln!(o, "{:.6e}", spp.density)?;
     }
-    let _ = writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS");
+    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")
+}
 
-    let _ = writeln!(
+/// The interactions and contact pairs: the pillars, and with tip contact
+/// each tip against the opposite substrate.
+fn contact(o: &mut String, spp: &SppParams) -> fmt::Result {
+    let law = interface_law(spp);
+    writeln!(
         o,
         "** Penalty = spp's {} E / s = {:.6e} MPa/mm (normal and stick slope); Coulomb mu = {}",
         spp.penalty_factor, law.penalty_normal, law.friction_coefficient
-    );
+    )?;
     interaction(
-        &mut o,
+        o,
         "PILLARS",
         law.penalty_normal,
         law.friction_coefficient,
         law.penalty_tangential,
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "*CONTACT PAIR, INTERACTION=PILLARS, TYPE=SURFACE TO SURFACE"
-    );
-    let _ = writeln!(o, "PILLAR0, PILLAR1");
+    )?;
+    writeln!(o, "PILLAR0, PILLAR1")?;
     if spp.tip_contact {
         interaction(
-            &mut o,
+            o,
             "TIPS",
             law.penalty_normal,
             law.friction_coefficient,
             law.penalty_tangential,
-        );
-        let _ = writeln!(
+        )?;
+        writeln!(
             o,
             "*CONTACT PAIR, INTERACTION=TIPS, TYPE=SURFACE TO SURFACE"
-        );
-        let _ = writeln!(o, "TIP0, SUBSTRATE1");
-        let _ = writeln!(
+        )?;
+        writeln!(o, "TIP0, SUBSTRATE1")?;
+        writeln!(
             o,
             "*CONTACT PAIR, INTERACTION=TIPS, TYPE=SURFACE TO SURFACE"
-        );
-        let _ = writeln!(o, "TIP1, SUBSTRATE0");
+        )?;
+        writeln!(o, "TIP1, SUBSTRATE0")?;
     }
+    Ok(())
+}
 
+/// The loading and the step: the driver's ramp, the increments, the
+/// printed reactions and driver displacement.
+fn step(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
+    let u_max = spp.u_max();
     let period = match options.procedure {
         Procedure::Static => 1.0,
         Procedure::Dynamic => u_max / spp.speed,
@@ -369,40 +408,35 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
     let dt_max = (spp.max_increment / u_max).min(1.0) * period;
     let dt0 = 0.5 * dt_max;
     let dt_min = 1e-7 * period;
-    let _ = writeln!(o, "*AMPLITUDE, NAME=DRIVE");
-    let _ = writeln!(o, "0., 0., {period:.9e}, 1.");
-    let _ = writeln!(o, "*BOUNDARY");
-    let _ = writeln!(o, "BOTTOM_FIXED, 1, 3");
-    let _ = writeln!(o, "TOP_DRIVEN, 1, 1");
-    let _ = writeln!(o, "TOP_DRIVEN, 3, 3");
-    let _ = writeln!(
+    writeln!(o, "*AMPLITUDE, NAME=DRIVE")?;
+    writeln!(o, "0., 0., {period:.9e}, 1.")?;
+    writeln!(o, "*BOUNDARY")?;
+    writeln!(o, "BOTTOM_FIXED, 1, 3")?;
+    writeln!(o, "TOP_DRIVEN, 1, 1")?;
+    writeln!(o, "TOP_DRIVEN, 3, 3")?;
+    writeln!(
         o,
         "** Driver: u_y of TOP_DRIVEN from 0 to u_max = {u_max} mm over the step"
-    );
-    let _ = writeln!(o, "*STEP, NLGEOM, INC=100000");
+    )?;
+    writeln!(o, "*STEP, NLGEOM, INC=100000")?;
     match options.procedure {
-        Procedure::Static => {
-            let _ = writeln!(o, "*STATIC");
-        }
-        Procedure::Dynamic => {
-            let _ = writeln!(o, "*DYNAMIC");
-        }
+        Procedure::Static => writeln!(o, "*STATIC")?,
+        Procedure::Dynamic => writeln!(o, "*DYNAMIC")?,
     }
-    let _ = writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}");
-    let _ = writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE");
-    let _ = writeln!(o, "TOP_DRIVEN, 2, 2, {u_max:.9e}");
+    writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}")?;
+    writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE")?;
+    writeln!(o, "TOP_DRIVEN, 2, 2, {u_max:.9e}")?;
     for set in ["TOP_DRIVEN", "BOTTOM_FIXED"] {
-        let _ = writeln!(o, "*NODE PRINT, NSET={set}, FREQUENCY=1, TOTALS=ONLY");
-        let _ = writeln!(o, "RF");
+        writeln!(o, "*NODE PRINT, NSET={set}, FREQUENCY=1, TOTALS=ONLY")?;
+        writeln!(o, "RF")?;
     }
-    let _ = writeln!(o, "*NODE PRINT, NSET=DRIVER, FREQUENCY=1");
-    let _ = writeln!(o, "U");
+    writeln!(o, "*NODE PRINT, NSET=DRIVER, FREQUENCY=1")?;
+    writeln!(o, "U")?;
     if options.field_output {
-        let _ = writeln!(o, "*NODE FILE, FREQUENCY=1");
-        let _ = writeln!(o, "U");
+        writeln!(o, "*NODE FILE, FREQUENCY=1")?;
+        writeln!(o, "U")?;
     }
-    let _ = writeln!(o, "*END STEP");
-    o
+    writeln!(o, "*END STEP")
 }
 
 #[cfg(test)]
