@@ -52,15 +52,6 @@ impl DofMap {
         }
     }
 
-    /// Adds an equation vector into the free entries of a full-length vector.
-    pub fn scatter_add(&self, free: &[f64], full: &mut [f64], scale: f64) {
-        for (d, &e) in self.equation.iter().enumerate() {
-            if e != PRESCRIBED {
-                full[d] += scale * free[e as usize];
-            }
-        }
-    }
-
     /// Prescribed dofs, ascending.
     pub fn prescribed(&self) -> impl Iterator<Item = usize> + '_ {
         self.equation

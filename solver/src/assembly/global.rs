@@ -145,10 +145,6 @@ impl SolidAssembler {
         }
     }
 
-    pub fn n_colors(&self) -> usize {
-        self.colors.len()
-    }
-
     /// Assembles the internal force `f_int` (length 3 n_nodes, overwritten)
     /// and, when given, the tangent values (overwritten) at the full
     /// displacement vector `u`; returns the stored energy (N mm) and an

@@ -23,7 +23,7 @@
 //! caller accepts a point within a small tolerance outside (`outside`), so
 //! that points on facet edges are not lost and the map stays smooth.
 
-use super::dual::{dot, lift, sub, Real, V3};
+use super::dual::{dot, sub, Real, V3};
 use super::surface::{facet_normal, facet_point, facet_tangents, facet_twist};
 
 /// Result of projecting a point onto one facet.
@@ -138,11 +138,6 @@ pub fn refine_dual<T: Real>(xm: &[V3<T>; 4], p: V3<T>, xi: [f64; 2]) -> [T; 2] {
         x = newton_step(xm, p, x);
     }
     x
-}
-
-/// Lift f64 facet coordinates (used by tests and callers without duals).
-pub fn lift_facet<T: Real>(x: &[[f64; 3]; 4]) -> [V3<T>; 4] {
-    x.map(lift)
 }
 
 #[cfg(test)]

@@ -84,26 +84,6 @@ impl CscMatrix {
             }
         }
     }
-
-    /// Largest |A_ij - A_ji| relative to the largest |A_ij|.
-    pub fn relative_asymmetry(&self) -> f64 {
-        let p = &self.pattern;
-        let (mut amax, mut dmax) = (0.0_f64, 0.0_f64);
-        for c in 0..p.n {
-            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
-                let r = p.row_idx[k];
-                amax = amax.max(self.values[k].abs());
-                if let Some(kt) = p.position(c, r) {
-                    dmax = dmax.max((self.values[k] - self.values[kt]).abs());
-                }
-            }
-        }
-        if amax > 0.0 {
-            dmax / amax
-        } else {
-            0.0
-        }
-    }
 }
 
 /// faer's parallelism for `threads` threads (1 = sequential).

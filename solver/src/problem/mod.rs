@@ -212,11 +212,6 @@ impl<M: Hyperelastic> Problem<M> {
         current_positions(&self.mesh, &self.u_full)
     }
 
-    /// Internal forces (N) at the last evaluation, all dofs.
-    pub fn internal_force(&self) -> &[f64] {
-        &self.f_int
-    }
-
     /// Load factor of the last evaluation.
     pub fn load_factor(&self) -> f64 {
         self.lambda
