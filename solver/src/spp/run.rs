@@ -180,50 +180,98 @@ fn body_of_equations(problem: &Problem<NeoHooke>) -> Vec<u8> {
     body
 }
 
-fn run_in_pool(
-    params: &SppParams,
-    on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control
-              + Send),
-) -> Result<SppRun, SppError> {
-    let mut problem = spp_problem(params)?;
-    let u_max = params.u_max();
-    let n = problem.dofs().n_free();
-    // One factorization reused over many iterations: GMRES on the current
-    // (unsymmetric) tangent, preconditioned by a lagged LU in single
-    // precision (the default: half the memory traffic of f64 factors, GMRES
-    // still converges in f64) or a Cholesky factorization of its symmetric
-    // part; or a fresh f64 LU every iteration.
-    let mut lagged_chol = LaggedKrylov::new(
-        SparseCholesky::new(params.threads),
-        LaggedSettings::default(),
-    );
-    let unsymmetric = LaggedSettings {
+/// The linear solver of the Newton systems that `LinearSolverChoice`
+/// names. The lagged ones reuse one factorization over many iterations:
+/// GMRES on the current (unsymmetric) tangent, preconditioned by an LU in
+/// single precision (half the memory traffic of f64 factors; GMRES still
+/// converges in f64) or by a Cholesky factorization of its symmetric part.
+enum NewtonLinearSolver {
+    /// A fresh f64 LU every iteration.
+    Lu(SparseLu),
+    LaggedLu(LaggedKrylov<SparseLu<f32>>),
+    LaggedSymmetricLu(LaggedKrylov<SymmetricLu>),
+    LaggedCholesky(LaggedKrylov<SparseCholesky>),
+}
+
+/// The lagged LU preconditioners' settings.
+fn lagged_lu_settings() -> LaggedSettings {
+    LaggedSettings {
         symmetric_part: false,
+        // Factor afresh after a solve that took more than 12 GMRES
+        // iterations: a factorization costs about 30 of them here.
         refactor_above: 12,
-        // A factorization costs about 30 GMRES iterations here: a solve
-        // that has not converged on old factors after 40 gets fresh ones
-        // (the default 120 let the snap's failing attempts grind on).
+        // A solve that has not converged on old factors after 40 GMRES
+        // iterations gets fresh ones (120 let the snap's failing attempts
+        // grind on).
         lagged_iterations: 40,
         ..LaggedSettings::default()
-    };
-    let mut lagged_lu = LaggedKrylov::new(SparseLu::single_precision(params.threads), unsymmetric);
-    let mut lagged_sym_lu = LaggedKrylov::new(
-        SymmetricLu::with_parts(params.threads, body_of_equations(&problem)),
-        unsymmetric,
-    );
-    let mut lu = SparseLu::new(params.threads);
-    let linear: &mut dyn LinearSolver = match params.linear_solver {
-        LinearSolverChoice::Lu => &mut lu,
-        LinearSolverChoice::LaggedLu => &mut lagged_lu,
-        LinearSolverChoice::LaggedSymmetricLu => &mut lagged_sym_lu,
-        LinearSolverChoice::LaggedCholesky => &mut lagged_chol,
-    };
-    let newton = NewtonSettings {
+    }
+}
+
+impl NewtonLinearSolver {
+    fn new(params: &SppParams, problem: &Problem<NeoHooke>) -> NewtonLinearSolver {
+        let t = params.threads;
+        match params.linear_solver {
+            LinearSolverChoice::Lu => NewtonLinearSolver::Lu(SparseLu::new(t)),
+            LinearSolverChoice::LaggedLu => NewtonLinearSolver::LaggedLu(LaggedKrylov::new(
+                SparseLu::single_precision(t),
+                lagged_lu_settings(),
+            )),
+            LinearSolverChoice::LaggedSymmetricLu => {
+                NewtonLinearSolver::LaggedSymmetricLu(LaggedKrylov::new(
+                    SymmetricLu::with_parts(t, body_of_equations(problem)),
+                    lagged_lu_settings(),
+                ))
+            }
+            LinearSolverChoice::LaggedCholesky => NewtonLinearSolver::LaggedCholesky(
+                LaggedKrylov::new(SparseCholesky::new(t), LaggedSettings::default()),
+            ),
+        }
+    }
+
+    fn as_dyn(&mut self) -> &mut dyn LinearSolver {
+        match self {
+            NewtonLinearSolver::Lu(s) => s,
+            NewtonLinearSolver::LaggedLu(s) => s,
+            NewtonLinearSolver::LaggedSymmetricLu(s) => s,
+            NewtonLinearSolver::LaggedCholesky(s) => s,
+        }
+    }
+
+    /// Its counters into the summary: factorizations (one per Newton
+    /// iteration for the fresh LU), GMRES iterations, LU analyses and
+    /// orderings, floored pivots.
+    fn count_into(&self, s: &mut SppSummary) {
+        let (stats, lu_stats, floored) = match self {
+            NewtonLinearSolver::Lu(lu) => (None, lu.stats, 0),
+            NewtonLinearSolver::LaggedLu(l) => (Some(l.stats), l.inner().stats, 0),
+            NewtonLinearSolver::LaggedSymmetricLu(l) => {
+                (Some(l.stats), l.inner().stats, l.inner().floored_pivots)
+            }
+            NewtonLinearSolver::LaggedCholesky(l) => (Some(l.stats), Default::default(), 0),
+        };
+        s.factorizations = stats.map_or(s.newton_iterations, |s| s.factorizations);
+        s.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
+        s.lu_analyses = lu_stats.analyses;
+        s.lu_orderings = lu_stats.orderings;
+        s.floored_pivots = floored;
+    }
+}
+
+/// Newton's settings in the SPP runs.
+fn newton_settings(params: &SppParams) -> NewtonSettings {
+    NewtonSettings {
+        // Against forces of 0.1-1 N; 1e-6 and 1e-5 made the snap need more,
+        // smaller increments, slower overall.
         force_tolerance: 1e-7,
+        // About the square of the force tolerance: |du . r| falls with the
+        // square of the residual.
         energy_tolerance: 1e-14,
         // A tenth of the force bound: 1e-8 N against forces of 0.1-1 N; the
         // softest mode (pillar bending, ~0.2 N/mm) then moves by < 1e-7 mm.
         energy_waiver: 0.1,
+        // A solve still unconverged after 16 is cut back (the stagnation
+        // test usually ends a hopeless one sooner).
         max_iterations: 16,
         // Forces are of order G R^2; once the pillars have parted the
         // reactions vanish and a relative test alone would chase round-off.
@@ -235,19 +283,40 @@ fn run_in_pool(
         // factorizations and GMRES iterations for about the same Newton
         // iterations, 1e-2 28% more Newton iterations (BENCHMARKS.md).
         linear_tolerance: 1e-3,
+        // From the fifth iteration a residual that has not halved over four
+        // gives up: a contact point cycling, or no solution at this step.
         stagnation_iterations: 5,
         ..NewtonSettings::default()
-    };
-    let increments = IncrementSettings {
+    }
+}
+
+/// The increment control of the SPP runs (steps are fractions of u_max).
+fn increment_settings(params: &SppParams) -> IncrementSettings {
+    let u_max = params.u_max();
+    IncrementSettings {
+        // Start at half the largest increment.
         initial_step: (0.5 * params.max_increment / u_max).min(1.0),
+        // The largest increment, `max_increment` mm of travel.
         max_step: (params.max_increment / u_max).min(1.0),
+        // The snap is passed with steps down to about 1e-6 mm of travel;
+        // 1e-9 of u_max leaves room below that before giving up.
         min_step: 1e-9,
+        // Grow after an increment of at most 6 iterations: 8 saved
+        // iterations at s = 0.5 but cost time at s = 0.3.
         easy_iterations: 6,
+        // 2 was slower; 1.5 recovers from a cut back within a few increments.
         growth: 1.5,
+        // 0.5 led to more failed attempts.
         cutback: 0.25,
+        // A safeguard far above any run's increments (a few hundred).
         max_increments: 20_000,
+        // Active-set passes after the first solve of an increment.
         active_set_passes: 6,
+        // A predictor that led Newton more than 3 iterations before it
+        // failed was not the problem: the step is too long, cut it back.
         retry_below_iterations: 3,
+        // A failed re-solve after an active-set change keeps the state that
+        // converged before it (the change waits for the next increment).
         keep_state_on_failed_pass: true,
         // Measured on the coarse mesh (s = 0.75) at l_x = 1, H_c = 2.8,
         // mu = 0.4: an increment of 0.2 mm accepted with 16 points still
@@ -255,20 +324,35 @@ fn run_in_pool(
         // 26% low at u = 2 mm, 0.228 vs 0.307 N with 0.05 mm increments);
         // with this limit it follows the small-increment path within 0.3%.
         pending_step_limit: 0.25 * params.max_increment / u_max,
-    };
-    let mut run = SppRun::default();
-    let mut first_contact: Option<f64> = None;
-    let mut last_contact_u: Option<f64> = None;
-    let mut observer = |p: &Problem<NeoHooke>, _u: &[f64], report: &IncrementReport| {
-        let mut rec = record(p, params, report, first_contact);
+    }
+}
+
+/// What the run's observer keeps between increments: the records, the
+/// summary, and where contact began and was last seen.
+struct RunProgress<'a> {
+    params: &'a SppParams,
+    run: SppRun,
+    first_contact: Option<f64>,
+    last_contact_u: Option<f64>,
+}
+
+impl RunProgress<'_> {
+    /// Records the increment that just converged and updates the summary;
+    /// true once the pillars have separated by the margin.
+    fn record(
+        &mut self,
+        p: &Problem<NeoHooke>,
+        report: &IncrementReport,
+    ) -> (IncrementRecord, bool) {
+        let mut rec = record(p, self.params, report, self.first_contact);
         if rec.n_contact > 0 {
-            if first_contact.is_none() {
-                first_contact = Some(rec.u);
+            if self.first_contact.is_none() {
+                self.first_contact = Some(rec.u);
                 rec.u_contact = 0.0;
             }
-            last_contact_u = Some(rec.u);
+            self.last_contact_u = Some(rec.u);
         }
-        let s = &mut run.summary;
+        let s = &mut self.run.summary;
         let contact = p.contact.as_ref().unwrap();
         s.max_penetration = s.max_penetration.max(contact.max_penetration());
         s.max_kinetic_energy = s
@@ -277,7 +361,7 @@ fn run_in_pool(
         s.pattern_rebuilds = contact.pattern_rebuilds;
         s.nodes = p.mesh.nodes.len();
         s.free_dofs = p.dofs().n_free();
-        if let Some(prev) = run.records.last() {
+        if let Some(prev) = self.run.records.last() {
             s.driver_work += 0.5 * (rec.shear_force() + prev.shear_force()) * (rec.u - prev.u);
         }
         s.damping_energy = rec.damping_energy;
@@ -294,36 +378,46 @@ fn run_in_pool(
             s.u_at_peak_normal = rec.u;
         }
         let separated = rec.n_contact == 0
-            && last_contact_u.is_some_and(|u0| rec.u - u0 >= params.separation_margin);
+            && self
+                .last_contact_u
+                .is_some_and(|u0| rec.u - u0 >= self.params.separation_margin);
+        (rec, separated)
+    }
+}
+
+fn run_in_pool(
+    params: &SppParams,
+    on_increment: &mut (dyn FnMut(&IncrementRecord, &Problem<NeoHooke>, &IncrementReport) -> Control
+              + Send),
+) -> Result<SppRun, SppError> {
+    let mut problem = spp_problem(params)?;
+    let n = problem.dofs().n_free();
+    let mut linear = NewtonLinearSolver::new(params, &problem);
+    let mut progress = RunProgress {
+        params,
+        run: SppRun::default(),
+        first_contact: None,
+        last_contact_u: None,
+    };
+    let mut observer = |p: &Problem<NeoHooke>, _u: &[f64], report: &IncrementReport| {
+        let (rec, separated) = progress.record(p, report);
         let verdict = on_increment(&rec, p, report);
-        run.records.push(rec);
+        progress.run.records.push(rec);
         if separated {
-            run.summary.separated = true;
+            progress.run.summary.separated = true;
             return Control::Finish;
         }
         verdict
     };
     solve_incrementally(
         &mut problem,
-        linear,
+        linear.as_dyn(),
         vec![0.0; n],
-        &newton,
-        &increments,
+        &newton_settings(params),
+        &increment_settings(params),
         &mut observer,
     )?;
-    // GMRES counters of the lagged solvers and the LU's analysis counters.
-    let (stats, lu_stats) = match params.linear_solver {
-        LinearSolverChoice::Lu => (None, lu.stats),
-        LinearSolverChoice::LaggedLu => (Some(lagged_lu.stats), lagged_lu.inner().stats),
-        LinearSolverChoice::LaggedSymmetricLu => {
-            (Some(lagged_sym_lu.stats), lagged_sym_lu.inner().stats)
-        }
-        LinearSolverChoice::LaggedCholesky => (Some(lagged_chol.stats), Default::default()),
-    };
-    run.summary.factorizations = stats.map_or(run.summary.newton_iterations, |s| s.factorizations);
-    run.summary.gmres_iterations = stats.map_or(0, |s| s.gmres_iterations);
-    run.summary.lu_analyses = lu_stats.analyses;
-    run.summary.lu_orderings = lu_stats.orderings;
-    run.summary.floored_pivots = lagged_sym_lu.inner().floored_pivots;
+    let mut run = progress.run;
+    linear.count_into(&mut run.summary);
     Ok(run)
 }
