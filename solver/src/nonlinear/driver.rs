@@ -8,9 +8,9 @@
 //! increment is solved again (an active-set pass), every pass to the full
 //! tolerance.
 
-use super::newton::{newton_solve, NewtonSettings};
+use super::newton::{newton_solve, NewtonOutcome, NewtonSettings};
 use super::{Control, IncrementReport, IncrementalSystem, Observer, SolveError, Timings};
-use crate::linalg::LinearSolver;
+use crate::linalg::{CscMatrix, LinearSolver};
 
 /// Increment control (plain data). Steps are fractions of the load factor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +69,49 @@ pub struct StaticSolution {
     pub timings: Timings,
 }
 
+/// One increment solved at its target: Newton, then the active-set passes.
+struct Solved {
+    newton: NewtonOutcome,
+    /// Active-set passes after the first solve.
+    passes: usize,
+    /// Changes still pending when the passes ended (0: the set settled).
+    pending: usize,
+    /// Iterations of passes whose result was discarded (the state before
+    /// them kept): reported, but not held against the step.
+    discarded: usize,
+}
+
+/// The failed attempts since the last accepted increment.
+#[derive(Default)]
+struct Failures {
+    /// Why each failed, with its iterations and times.
+    reasons: Vec<String>,
+    iterations: usize,
+    /// The last one's reason.
+    last: String,
+}
+
+/// The driver's state between increments, and its work space.
+struct Driver<'a, S> {
+    system: &'a mut S,
+    linear: &'a mut dyn LinearSolver,
+    newton: &'a NewtonSettings,
+    settings: &'a IncrementSettings,
+    tangent: CscMatrix,
+    /// The converged state and load factor, and those of the increment
+    /// before (for the secant predictor).
+    u: Vec<f64>,
+    lambda: f64,
+    u_prev: Option<(Vec<f64>, f64)>,
+    step: f64,
+    /// The trial state of the increment, and the converged state kept
+    /// across an active-set pass.
+    trial: Vec<f64>,
+    converged: Vec<f64>,
+    total: Timings,
+    kept_states: Vec<String>,
+}
+
 /// Drives `system` from lambda = 0 (state `u0`) to lambda = 1.
 pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     system: &mut S,
@@ -80,159 +123,55 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
 ) -> Result<StaticSolution, SolveError> {
     let n = system.n_free();
     assert_eq!(u0.len(), n);
-    let mut tangent = system.new_tangent();
-    let mut u = u0;
-    let mut u_prev: Option<(Vec<f64>, f64)> = None; // state and lambda of the increment before
-    let mut lambda = 0.0;
-    let mut step = settings.initial_step.min(settings.max_step);
+    let mut d = Driver {
+        tangent: system.new_tangent(),
+        system,
+        linear,
+        newton,
+        settings,
+        u: u0,
+        lambda: 0.0,
+        u_prev: None,
+        step: settings.initial_step.min(settings.max_step),
+        trial: vec![0.0; n],
+        converged: vec![0.0; n],
+        total: Timings::default(),
+        kept_states: Vec::new(),
+    };
     let mut reports = Vec::new();
-    let mut total = Timings::default();
-    let mut trial = vec![0.0; n];
-    let mut converged = vec![0.0; n];
     let mut cutbacks = 0;
-    let mut failures = Vec::new();
-    let mut failed_iterations = 0;
-    let mut kept_states = Vec::new();
-    while lambda < 1.0 {
+    let mut failures = Failures::default();
+    while d.lambda < 1.0 {
         if reports.len() >= settings.max_increments {
             return Err(SolveError::NoConvergence {
-                load_factor: lambda,
-                step,
+                load_factor: d.lambda,
+                step: d.step,
                 reason: format!("{} increments reached", settings.max_increments),
                 attempts: Vec::new(),
             });
         }
-        let target = (lambda + step).min(1.0);
-        let h = target - lambda;
-        // Secant predictor, then the plain previous state.
-        let mut attempts: Vec<bool> = vec![u_prev.is_some(), false];
-        attempts.dedup();
-        let mut outcome = None;
-        let mut last_failure = String::new();
-        for use_secant in attempts {
-            trial.copy_from_slice(&u);
-            if let (true, Some((up, lp))) = (use_secant, &u_prev) {
-                let s = h / (lambda - lp);
-                for i in 0..n {
-                    trial[i] += s * (u[i] - up[i]);
-                }
-            }
-            let mut o = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
-            total += o.timings;
-            // Active-set loop: re-solve while the discrete state changes.
-            let (mut passes, mut pending) = (0, 0);
-            // Iterations of passes whose result was discarded (the state
-            // before them kept): reported, but not held against the step.
-            let mut discarded = 0;
-            while o.converged {
-                let before = pending;
-                pending = system.update_active_set(target, &trial);
-                // Stop when the set no longer settles (points cycling between
-                // facets) or the passes ran out.
-                let cycling = passes >= 2 && pending >= before;
-                if pending == 0 || passes == settings.active_set_passes || cycling {
-                    break;
-                }
-                passes += 1;
-                converged.copy_from_slice(&trial);
-                let again = newton_solve(system, linear, &mut tangent, target, &mut trial, newton);
-                total += again.timings;
-                if !again.converged && settings.keep_state_on_failed_pass {
-                    system.revert_active_set();
-                    trial.copy_from_slice(&converged);
-                    // The last evaluation must be the kept state's: commit
-                    // and the observer read it.
-                    let mut r = vec![0.0; n];
-                    let t = std::time::Instant::now();
-                    if system.evaluate(target, &trial, &mut r, None).is_ok() {
-                        total.assembly += t.elapsed();
-                        o.iterations += again.iterations;
-                        discarded += again.iterations;
-                        o.timings += again.timings;
-                        kept_states.push(format!(
-                            "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
-                            again.failure.as_deref().unwrap_or("no convergence")
-                        ));
-                        break;
-                    }
-                }
-                o.absorb(again);
-            }
-            // (The step is compared with a margin: lambda + step - lambda need not
-            // be the step exactly, and the step may have been capped to the limit.)
-            if o.converged && pending > 0 && h > settings.pending_step_limit * (1.0 + 1e-9) {
-                o.converged = false;
-                o.failure = Some(format!(
-                    "{pending} active-set changes still pending after {passes} passes"
-                ));
-            }
-            if o.converged {
-                outcome = Some((o, passes, pending, discarded));
-                break;
-            }
-            system.rollback();
-            // A predictor that led Newton far (many iterations) before it
-            // failed was not the problem: the step is too long.
-            let early = o.iterations <= settings.retry_below_iterations;
-            let t = &o.timings;
-            failed_iterations += o.iterations;
-            failures.push(format!(
-                "lambda {target:.9}: {} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
-                o.failure.as_deref().unwrap_or("no convergence"),
-                o.iterations,
-                t.assembly.as_secs_f64(),
-                t.factorization.as_secs_f64(),
-                t.solve.as_secs_f64(),
-            ));
-            last_failure = o.failure.unwrap_or_default();
-            if !early {
-                break;
-            }
-        }
-        let Some((o, active_set_passes, active_set_pending, discarded)) = outcome else {
+        let target = (d.lambda + d.step).min(1.0);
+        let Some(solved) = d.increment(target, &mut failures) else {
             cutbacks += 1;
-            step *= settings.cutback;
-            if step < settings.min_step {
+            d.step *= settings.cutback;
+            if d.step < settings.min_step {
                 return Err(SolveError::NoConvergence {
-                    load_factor: lambda,
-                    step,
-                    reason: last_failure,
-                    attempts: failures,
+                    load_factor: d.lambda,
+                    step: d.step,
+                    reason: failures.last,
+                    attempts: failures.reasons,
                 });
             }
             continue;
         };
-        system.commit(target, &trial);
-        u_prev = Some((std::mem::replace(&mut u, trial.clone()), lambda));
-        lambda = if target >= 1.0 { 1.0 } else { target };
-        let report = IncrementReport {
-            increment: reports.len() + 1,
-            load_factor: lambda,
-            step: h,
-            iterations: o.iterations,
-            residual_history: o.residual_history,
-            energy_history: o.energy_history,
-            cutbacks,
-            active_set_passes,
-            active_set_pending,
-            failures: std::mem::take(&mut failures),
-            failed_iterations: std::mem::take(&mut failed_iterations),
-            kept_states: std::mem::take(&mut kept_states),
-            timings: o.timings,
-        };
+        let report = d.accept(target, solved, reports.len() + 1, cutbacks, &mut failures);
         cutbacks = 0;
-        if o.iterations - discarded <= settings.easy_iterations {
-            step = (step * settings.growth).min(settings.max_step);
-        }
-        if active_set_pending > 0 {
-            step = step.min(settings.pending_step_limit);
-        }
-        let control = observer.increment(system, &u, &report);
+        let control = observer.increment(d.system, &d.u, &report);
         reports.push(report);
         match control {
             Control::Cancel => {
                 return Err(SolveError::Cancelled {
-                    load_factor: lambda,
+                    load_factor: d.lambda,
                 })
             }
             Control::Finish => break,
@@ -240,9 +179,185 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
         }
     }
     Ok(StaticSolution {
-        u,
-        load_factor: lambda,
+        u: d.u,
+        load_factor: d.lambda,
         increments: reports,
-        timings: total,
+        timings: d.total,
     })
+}
+
+impl<S: IncrementalSystem> Driver<'_, S> {
+    /// Solves the increment to `target`: from the secant predictor, then
+    /// (if that failed early) from the last state. None: every attempt
+    /// failed (each logged in `failures`), and the system is rolled back.
+    fn increment(&mut self, target: f64, failures: &mut Failures) -> Option<Solved> {
+        let h = target - self.lambda;
+        let mut attempts: Vec<bool> = vec![self.u_prev.is_some(), false];
+        attempts.dedup();
+        failures.last = String::new();
+        for use_secant in attempts {
+            self.trial.copy_from_slice(&self.u);
+            if let (true, Some((up, lp))) = (use_secant, &self.u_prev) {
+                let s = h / (self.lambda - lp);
+                for i in 0..self.u.len() {
+                    self.trial[i] += s * (self.u[i] - up[i]);
+                }
+            }
+            let mut solved = self.solve_with_active_set(target);
+            let o = &mut solved.newton;
+            // (The step is compared with a margin: lambda + step - lambda need not
+            // be the step exactly, and the step may have been capped to the limit.)
+            if o.converged
+                && solved.pending > 0
+                && h > self.settings.pending_step_limit * (1.0 + 1e-9)
+            {
+                o.converged = false;
+                o.failure = Some(format!(
+                    "{} active-set changes still pending after {} passes",
+                    solved.pending, solved.passes
+                ));
+            }
+            if o.converged {
+                return Some(solved);
+            }
+            self.system.rollback();
+            // A predictor that led Newton far (many iterations) before it
+            // failed was not the problem: the step is too long.
+            let early = o.iterations <= self.settings.retry_below_iterations;
+            let t = &o.timings;
+            failures.iterations += o.iterations;
+            failures.reasons.push(format!(
+                "lambda {target:.9}: {} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
+                o.failure.as_deref().unwrap_or("no convergence"),
+                o.iterations,
+                t.assembly.as_secs_f64(),
+                t.factorization.as_secs_f64(),
+                t.solve.as_secs_f64(),
+            ));
+            failures.last = o.failure.take().unwrap_or_default();
+            if !early {
+                break;
+            }
+        }
+        None
+    }
+
+    /// Newton from the trial state at `target`, then the active-set loop:
+    /// while the discrete state changes, it is solved again (a pass).
+    fn solve_with_active_set(&mut self, target: f64) -> Solved {
+        let mut o = self.newton_solve(target);
+        let (mut passes, mut pending, mut discarded) = (0, 0, 0);
+        while o.converged {
+            let before = pending;
+            pending = self.system.update_active_set(target, &self.trial);
+            // Stop when the set no longer settles (points cycling between
+            // facets) or the passes ran out.
+            let cycling = passes >= 2 && pending >= before;
+            if pending == 0 || passes == self.settings.active_set_passes || cycling {
+                break;
+            }
+            passes += 1;
+            self.converged.copy_from_slice(&self.trial);
+            let again = self.newton_solve(target);
+            if !again.converged && self.settings.keep_state_on_failed_pass {
+                if let Some(iterations) = self.keep_state_before(target, &mut o, &again) {
+                    discarded += iterations;
+                    break;
+                }
+            }
+            o.absorb(again);
+        }
+        Solved {
+            newton: o,
+            passes,
+            pending,
+            discarded,
+        }
+    }
+
+    /// After a failed active-set pass: reverts the change and goes back to
+    /// the state converged before it, which `o` then reports with the
+    /// pass's iterations and times. Some(the pass's iterations) if the kept
+    /// state evaluates; None leaves everything to the failed pass.
+    fn keep_state_before(
+        &mut self,
+        target: f64,
+        o: &mut NewtonOutcome,
+        again: &NewtonOutcome,
+    ) -> Option<usize> {
+        self.system.revert_active_set();
+        self.trial.copy_from_slice(&self.converged);
+        // The last evaluation must be the kept state's: commit and the
+        // observer read it.
+        let mut r = vec![0.0; self.trial.len()];
+        let t = std::time::Instant::now();
+        self.system
+            .evaluate(target, &self.trial, &mut r, None)
+            .ok()?;
+        self.total.assembly += t.elapsed();
+        o.iterations += again.iterations;
+        o.timings += again.timings;
+        self.kept_states.push(format!(
+            "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
+            again.failure.as_deref().unwrap_or("no convergence")
+        ));
+        Some(again.iterations)
+    }
+
+    /// One Newton solve of the trial state at `target`; its times count.
+    fn newton_solve(&mut self, target: f64) -> NewtonOutcome {
+        let o = newton_solve(
+            self.system,
+            self.linear,
+            &mut self.tangent,
+            target,
+            &mut self.trial,
+            self.newton,
+        );
+        self.total += o.timings;
+        o
+    }
+
+    /// Commits the solved increment, moves the state on, reports it and
+    /// sets the next step: longer after an easy increment, at most
+    /// `pending_step_limit` after one with changes still pending.
+    fn accept(
+        &mut self,
+        target: f64,
+        solved: Solved,
+        increment: usize,
+        cutbacks: usize,
+        failures: &mut Failures,
+    ) -> IncrementReport {
+        let h = target - self.lambda;
+        self.system.commit(target, &self.trial);
+        self.u_prev = Some((
+            std::mem::replace(&mut self.u, self.trial.clone()),
+            self.lambda,
+        ));
+        self.lambda = if target >= 1.0 { 1.0 } else { target };
+        let o = solved.newton;
+        let report = IncrementReport {
+            increment,
+            load_factor: self.lambda,
+            step: h,
+            iterations: o.iterations,
+            residual_history: o.residual_history,
+            energy_history: o.energy_history,
+            cutbacks,
+            active_set_passes: solved.passes,
+            active_set_pending: solved.pending,
+            failures: std::mem::take(&mut failures.reasons),
+            failed_iterations: std::mem::take(&mut failures.iterations),
+            kept_states: std::mem::take(&mut self.kept_states),
+            timings: o.timings,
+        };
+        if o.iterations - solved.discarded <= self.settings.easy_iterations {
+            self.step = (self.step * self.settings.growth).min(self.settings.max_step);
+        }
+        if solved.pending > 0 {
+            self.step = self.step.min(self.settings.pending_step_limit);
+        }
+        report
+    }
 }
