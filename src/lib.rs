@@ -3,16 +3,20 @@
 
 pub mod cli;
 pub mod config;
+pub mod data_dir;
 pub mod discrepancy;
 pub mod http;
+pub mod local_service;
 pub mod measured;
 pub mod params;
 pub mod peer;
 pub mod plot;
 pub mod queue;
+pub mod queue_model;
 pub mod results;
 pub mod simulation;
 pub mod startup;
 pub mod sweep;
+pub mod text;
 pub mod vtu;
 pub mod worker;

@@ -2,9 +2,10 @@
 //! configuration and phase, the largest structural misfit, and the
 //! signatures of SPEC 5 and 6.
 
+use super::misfit::Misfit;
 use super::observed::{Observed, Phase};
 use super::report::{Locate, Signature, SignatureKind};
-use super::surface::{misfits, phase_residuals, Misfit, Prediction};
+use super::surface::{misfits, phase_residuals, Prediction};
 use std::collections::BTreeMap;
 
 /// (b): per configuration and phase residuals, the largest, and the
@@ -35,7 +36,8 @@ pub(super) fn locate(
         }
     }
     let mut signatures = Vec::new();
-    // Best mu against l_x: mean per l_x, least-squares slope over runs.
+    // Best mu against l_x: mean per l_x; the trend is the mean at the
+    // smallest l_x minus the mean at the largest.
     let mut by_lx: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for (o, m) in obs.iter().zip(own_mu) {
         by_lx
