@@ -46,7 +46,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from spp_mesh import spp_body, set_regions  # noqa: E402
 
 HEADER = ('step,u,u_contact,du,F_s,F_n,F_x,newton_iterations,step_time_s,'
-          'Fc_x,Fc_y,Fc_z,CN,CS,CS_CN')
+          'Fc_x,Fc_y,Fc_z,CN,CS,CS_CN,CN_z,CS_z')
 CONTACT, DRIVEN = 1, 2
 
 
@@ -138,7 +138,9 @@ def integral(md, mim, expr, region):
 
 
 def measure(md, mims, mult, s):
-    """Driver reaction on the top body and the contact resultant on the lower pillar."""
+    """Driver reaction on the top body; on the lower pillar, the contact
+    resultant and its normal-pressure and friction parts (vectors; the
+    normal is the slave's current normal)."""
     reaction = -integral(md, mims['1'], mult['1'], DRIVEN)
     n = 'Transformed_unit_vector(Grad_u%s, Normal)' % s
     lam_n = '(lambda.%s)*%s' % (n, n)
@@ -146,7 +148,7 @@ def measure(md, mims, mult, s):
     fc = sign * integral(md, mims[s], 'lambda', CONTACT)
     cn = sign * integral(md, mims[s], lam_n, CONTACT)
     cs = sign * integral(md, mims[s], 'lambda-%s' % lam_n, CONTACT)
-    return reaction, fc, np.linalg.norm(cn), np.linalg.norm(cs)
+    return reaction, fc, cn, cs
 
 
 def main():
@@ -161,7 +163,7 @@ def main():
     out = open(a.out, 'w')
     for k, v in sorted(vars(a).items()):
         out.write('# %s = %s\n' % (k, v))
-    out.write('# dofs = %d\n# code = GetFEM %s\n' % (md.nbdof(), getattr(gf, '__version__', '5.4')))
+    out.write('# dofs = %d\n# code = GetFEM (python3-getfem)\n' % md.nbdof())
     out.write(HEADER + '\n')
     out.flush()
     # Steps land on u = 0.05, 0.1 (first touch), then 0.1 + k du, so that runs
@@ -195,13 +197,15 @@ def main():
         dstep = un - u
         u = un
         reaction, fc, cn, cs = measure(md, mims, mult, s)
+        cn_abs, cs_abs = np.linalg.norm(cn), np.linalg.norm(cs)
         dt = time.time() - t1
         row = [step, u, u - u_first, dstep, reaction[1], -reaction[2], reaction[0], nit, dt,
-               fc[0], fc[1], fc[2], cn, cs, cs / cn if cn > 0 else float('nan')]
+               fc[0], fc[1], fc[2], cn_abs, cs_abs, cs_abs / cn_abs if cn_abs > 0 else float('nan'),
+               cn[2], cs[2]]
         out.write(','.join('%.8g' % v for v in row) + '\n')
         out.flush()
         print('u=%.4f it=%2d F_s=%.5f F_n=%.5f CN=%.4f CS/CN=%.3f %.1fs' %
-              (u, nit, reaction[1], -reaction[2], cn, row[14], dt), flush=True)
+              (u, nit, reaction[1], -reaction[2], cn_abs, row[14], dt), flush=True)
         if nit <= 6:
             h = min(a.du, 2 * h)
         if a.state_dir and int(u / 0.5 + 1e-9) > saved:
