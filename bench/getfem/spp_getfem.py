@@ -72,7 +72,9 @@ def parse():
                    help='which pillar carries the contact multiplier (one-pass contact)')
     p.add_argument('--release-distance', type=float, default=0.75, help='raytracing reach (mm)')
     p.add_argument('--r-aug', type=float, default=1.0, help='augmentation parameter r (MPa/mm)')
-    p.add_argument('--max-iter', type=int, default=25)
+    p.add_argument('--max-iter', type=int, default=10,
+                   help='Newton iterations before the step is halved (steps converge in 3-6)')
+    p.add_argument('--verbose', action='store_true', help="print GetFEM's Newton residuals")
     p.add_argument('--max-res', type=float, default=1e-8)
     p.add_argument('--out', required=True, help='CSV output file')
     p.add_argument('--state-dir', default='', help='folder for npz snapshots every 0.5 mm')
@@ -181,7 +183,8 @@ def main():
         md.set_variable('D1', [0.0, un, 0.0])
         t1 = time.time()
         try:
-            nit, conv = md.solve('max_iter', a.max_iter, 'max_res', a.max_res, 'lsolver', 'mumps')
+            opts = ('max_iter', a.max_iter, 'max_res', a.max_res, 'lsolver', 'mumps')
+            nit, conv = md.solve(*(opts + (('noisy',) if a.verbose else ())))
         except RuntimeError as e:
             nit, conv = -1, 0
             print('  u=%.4f solver error: %s' % (un, str(e).splitlines()[-1][:120]), flush=True)
