@@ -75,7 +75,10 @@ def parse():
     p.add_argument('--max-iter', type=int, default=10,
                    help='Newton iterations before the step is halved (steps converge in 3-6)')
     p.add_argument('--verbose', action='store_true', help="print GetFEM's Newton residuals")
-    p.add_argument('--max-res', type=float, default=1e-8)
+    p.add_argument('--max-res', type=float, default=1e-5,
+                   help="GetFEM's Newton tolerance: residual norm relative to its estimate of the "
+                        "load; a converging step goes 1e-4 -> 1e-8 in one iteration, while a step "
+                        "whose stick/slip set hesitates stalls near 1e-5")
     p.add_argument('--out', required=True, help='CSV output file')
     p.add_argument('--state-dir', default='', help='folder for npz snapshots every 0.5 mm')
     a = p.parse_args()
