@@ -23,8 +23,11 @@ def load(path):
             h = f['history']
             u, fs, fn = h['u'][:], h['shear_force'][:], h['normal_force'][:]
     else:
-        d = np.genfromtxt(path, delimiter=',', comments='#', names=True)
-        u, fs, fn = d['u'], d['F_s'], d['F_n']
+        with open(path) as f:
+            lines = [ln for ln in f if not ln.startswith('#')]
+        cols = lines[0].strip().split(',')
+        d = np.array([[float(x) for x in ln.split(',')] for ln in lines[1:]], ndmin=2)
+        u, fs, fn = (d[:, cols.index(c)] for c in ('u', 'F_s', 'F_n'))
     return np.r_[0.0, u], np.r_[0.0, fs], np.r_[0.0, fn]
 
 
