@@ -79,6 +79,8 @@ def parse():
                    help="GetFEM's Newton tolerance: residual norm relative to its estimate of the "
                         "load; a converging step goes 1e-4 -> 1e-8 in one iteration, while a step "
                         "whose stick/slip set hesitates stalls near 1e-5")
+    p.add_argument('--restart', default='',
+                   help='continue from a snapshot (npz of --state-dir) of a run with the same mesh')
     p.add_argument('--out', required=True, help='CSV output file')
     p.add_argument('--state-dir', default='', help='folder for npz snapshots every 0.5 mm')
     a = p.parse_args()
@@ -178,6 +180,13 @@ def main():
     if grid[-1] < a.u_max - 1e-9:
         grid.append(a.u_max)
     t0, u, h, step, h_min, saved = time.time(), 0.0, a.du, 0, a.du / 64, 0
+    if a.restart:
+        snap = np.load(a.restart)
+        md.to_variables(snap['X'])
+        u = float(snap['u'])
+        saved = int(u / 0.5 + 1e-9)
+        grid = [x for x in grid if x > u + 1e-9] or [a.u_max]
+        out.write('# restarted_from = %s (u = %g)\n' % (a.restart, u))
     while u < grid[-1] - 1e-9:
         for nm in '01':
             md.set_variable('w' + nm, md.variable('u' + nm))
