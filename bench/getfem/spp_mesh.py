@@ -72,8 +72,8 @@ def depth_layers(thickness, h_top, n):
     return np.concatenate([[0.0], np.cumsum(h) * thickness / h.sum()])
 
 
-def spp_body(R=1.5, L=4.8, W=15.0, T=9.0, ns=4, nr1=2, nr2=1, a=3.0, nb=2, grade=2.0,
-             nzc=12, nzb=5, h_top=0.5, x0=0.0, y0=0.0, z0=0.0, up=True):
+def spp_body(R=1.5, L=4.8, W=15.0, T=9.0, ns=4, nr1=2, nr2=1, a=3.0, nb=1, grade=2.0,
+             nzc=8, nzb=4, h_top=0.6, x0=0.0, y0=0.0, z0=0.0, up=True):
     """One body; pillar axis at (x0, y0).
 
     up=True : block z in [z0 - T, z0], pillar z in [z0, z0 + L] (bottom body).
