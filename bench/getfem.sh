@@ -19,7 +19,7 @@ mode=${1:-}
 [ $# -gt 0 ] && shift
 case "$mode" in
   run|compare) ;;
-  *) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
+  *) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
 esac
 
 need() { # need MODULE PACKAGE: apt-get install PACKAGE unless python can import MODULE
