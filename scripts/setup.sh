@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what a fresh machine of this kind lacks to build and test spp:
 # Debian packages (pkg-config; HDF5 1.10 headers and tools for the result
-# files; curl for the README walk-through). Idempotent and quick when
-# everything is present; called by every Makefile target, so nobody runs it
-# by hand.
+# files; curl for the README walk-through; Slurm and munge for the tests of
+# the Slurm executor, which start a single-node cluster of their own).
+# Idempotent and quick when everything is present; called by every Makefile
+# target, so nobody runs it by hand.
 set -euo pipefail
 
-packages=(pkg-config libhdf5-dev hdf5-tools curl)
+packages=(pkg-config libhdf5-dev hdf5-tools curl slurmctld slurmd slurm-client munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
