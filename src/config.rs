@@ -2,6 +2,7 @@
 //! flags (whose defaults are the embedded defaults), tests build them
 //! directly.
 
+use crate::slurm::SlurmSettings;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -30,6 +31,26 @@ pub struct Settings {
     pub shutdown_grace: Duration,
     /// Displacement field stored every this many increments.
     pub frame_stride: usize,
+    /// Who runs the jobs: the local pool, or Slurm tasks of `spp worker`.
+    pub executor: Executor,
+    /// The worker token; `None`: `<data_dir>/worker.token`, created on
+    /// first start.
+    pub worker_token_file: Option<PathBuf>,
+    /// A token every route outside `/v1/worker` then needs; required to
+    /// listen on a non-loopback address.
+    pub api_token_file: Option<PathBuf>,
+    /// Largest result file a remote worker may upload (bytes).
+    pub max_upload_bytes: u64,
+}
+
+/// Where the service's jobs run.
+#[derive(Clone, Debug, Default)]
+pub enum Executor {
+    /// In this process, `cores` at a time.
+    #[default]
+    Local,
+    /// In `spp worker` tasks that the service submits to Slurm.
+    Slurm(SlurmSettings),
 }
 
 impl Default for Settings {
@@ -45,6 +66,10 @@ impl Default for Settings {
             reap_interval: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(20),
             frame_stride: 10,
+            executor: Executor::Local,
+            worker_token_file: None,
+            api_token_file: None,
+            max_upload_bytes: 16 << 30,
         }
     }
 }
@@ -56,6 +81,21 @@ impl Settings {
 
     pub fn database_path(&self) -> PathBuf {
         self.data_dir.join("spp.sqlite")
+    }
+
+    /// The worker token's file.
+    pub fn worker_token_path(&self) -> PathBuf {
+        self.worker_token_file
+            .clone()
+            .unwrap_or_else(|| self.data_dir.join("worker.token"))
+    }
+
+    /// Jobs that run at once: the local pool's cores, or the Slurm tasks.
+    pub fn job_slots(&self) -> usize {
+        match &self.executor {
+            Executor::Local => self.cores,
+            Executor::Slurm(s) => s.max_workers,
+        }
     }
 
     /// Scratch space (sweep files being built).

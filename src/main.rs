@@ -29,8 +29,11 @@ enum Command {
     PeerLocking(cli::peer_locking::PeerLockingArgs),
     /// Time one Newton iteration (assembly, factorization, solve) on the SPP mesh.
     BenchNewton(cli::bench::BenchArgs),
-    /// Run the sweep service: HTTP API, SQLite job queue, local worker pool.
+    /// Run the sweep service: HTTP API, SQLite job queue, local worker pool
+    /// or Slurm executor.
     Serve(cli::serve::ServeArgs),
+    /// Run jobs of a `spp serve` elsewhere, over HTTP (a Slurm task, or by hand).
+    Worker(cli::worker::WorkerArgs),
     /// Find where simulations and measurements disagree and which missing
     /// effect explains it; writes report.json, report.md and SVG plots.
     Discrepancy(cli::discrepancy::DiscrepancyArgs),
@@ -48,6 +51,7 @@ fn main() -> anyhow::Result<()> {
         Command::PeerCompare(args) => cli::peer_compare::run(args),
         Command::PeerLocking(args) => cli::peer_locking::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Worker(args) => cli::worker::run(args),
         Command::Discrepancy(args) => cli::discrepancy::run_discrepancy(args),
         Command::Synth(args) => cli::discrepancy::run_synth(args),
     }

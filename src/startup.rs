@@ -1,11 +1,15 @@
 //! Building and running the service from one [`Settings`]: the data
 //! directory (locked: one server per directory), the database (WAL,
-//! migrations), the reaper (at start and periodically), the worker pool
-//! and the HTTP server, and the shutdown sequence.
+//! migrations), the tokens, the reaper (at start and periodically), the
+//! executor (the worker pool, or the Slurm executor) and the HTTP server,
+//! and the shutdown sequence.
 
-use crate::config::Settings;
+use crate::config::{Executor, Settings};
+use crate::http::auth::Access;
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
+use crate::slurm::{self, Keeper};
+use crate::token::Token;
 use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
 use anyhow::Context;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
@@ -23,6 +27,7 @@ pub struct Application {
     listener: TcpListener,
     db: SqlitePool,
     worker: String,
+    access: Access,
     _lock: File,
 }
 
@@ -60,8 +65,39 @@ fn remove_partials(dir: &std::path::Path) -> anyhow::Result<usize> {
     Ok(n)
 }
 
+/// Refuses a non-loopback address without an API token, before anything
+/// is created.
+fn check_bind(settings: &Settings) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        settings.api_token_file.is_some() || settings.bind.ip().is_loopback(),
+        "refusing to listen on {}: it is not a loopback address, and without \
+         --api-token-file anyone who reaches it could submit and cancel sweeps; pass \
+         --api-token-file FILE (one line of 16 or more characters, mode 0600) or bind 127.0.0.1",
+        settings.bind
+    );
+    Ok(())
+}
+
+/// The worker token (created on first start unless given) and the API
+/// token.
+fn load_access(settings: &Settings) -> anyhow::Result<Access> {
+    let api = settings
+        .api_token_file
+        .as_deref()
+        .map(Token::read)
+        .transpose()?;
+    let path = settings.worker_token_path();
+    let worker = match &settings.worker_token_file {
+        Some(p) => Token::read(p)?,
+        None => Token::read_or_create(&path)?,
+    };
+    tracing::info!(path = %path.display(), "worker token");
+    Ok(Access { worker, api })
+}
+
 impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Application> {
+        check_bind(&settings)?;
         for dir in [settings.results_dir(), settings.tmp_dir()] {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         }
@@ -75,6 +111,7 @@ impl Application {
                 lock_path.display()
             )
         })?;
+        let access = load_access(&settings)?;
         let removed = remove_partials(&settings.results_dir())?;
         if removed > 0 {
             tracing::info!(
@@ -104,6 +141,7 @@ impl Application {
             listener,
             db,
             worker,
+            access,
             _lock: lock,
         })
     }
@@ -121,20 +159,27 @@ impl Application {
             listener,
             db,
             worker,
+            access,
             _lock,
         } = self;
+        let url = format!("http://{}", listener.local_addr()?);
         let queue = SqliteQueue::new(db.clone());
         let handle = Arc::new(PoolHandle::default());
         let (stop_tx, stop_rx) = watch::channel(false);
         let (abort_tx, abort_rx) = watch::channel(false);
         let (http_tx, mut http_rx) = watch::channel(false);
         let pool_settings = PoolSettings {
-            cores: settings.cores,
+            // Under Slurm the service solves nothing itself.
+            cores: match settings.executor {
+                Executor::Local => settings.cores,
+                Executor::Slurm(_) => 0,
+            },
             results_dir: settings.results_dir(),
             progress_interval: settings.progress_interval,
             poll_interval: Duration::from_millis(500),
             frame_stride: settings.frame_stride,
             worker: worker.clone(),
+            exit_when_idle: None,
         };
         let mut pool = tokio::spawn(worker::run_pool(
             queue.clone(),
@@ -149,10 +194,23 @@ impl Application {
             queue.clone(),
             settings.clone(),
             worker,
-            stop_rx,
+            stop_rx.clone(),
         ));
+        let keeper = match &settings.executor {
+            Executor::Local => None,
+            Executor::Slurm(slurm) => {
+                let url = slurm.server_url.clone().unwrap_or_else(|| tasks_url(&url));
+                tracing::info!(url, max_workers = slurm.max_workers, "Slurm executor");
+                let keeper = Keeper::new(db.clone(), slurm.clone(), &url, access.worker.clone());
+                Some(tokio::spawn(slurm::run_keeper(
+                    keeper,
+                    handle.clone(),
+                    stop_rx.clone(),
+                )))
+            }
+        };
         let state = AppState::new(db.clone(), settings.clone(), handle);
-        let app = http::router(state);
+        let app = http::router(state, access);
         let server = tokio::spawn(async move {
             axum::serve(listener, app)
                 .with_graceful_shutdown(async move { worker::stopped(&mut http_rx).await })
@@ -173,11 +231,31 @@ impl Application {
             let _ = pool.await;
         }
         let _ = reaper.await;
+        if let Some(keeper) = keeper {
+            let _ = keeper.await;
+        }
         let _ = http_tx.send(true);
         server.await?.context("HTTP server")?;
         db.close().await;
         tracing::info!("stopped");
         Ok(())
+    }
+}
+
+/// `http://<addr>` as tasks on other hosts reach it: a server bound to all
+/// interfaces is named by its host name.
+fn tasks_url(url: &str) -> String {
+    match url
+        .strip_prefix("http://0.0.0.0:")
+        .or(url.strip_prefix("http://[::]:"))
+    {
+        Some(port) => {
+            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|h| h.trim().to_string())
+                .unwrap_or_else(|_| "localhost".into());
+            format!("http://{host}:{port}")
+        }
+        None => url.to_string(),
     }
 }
 

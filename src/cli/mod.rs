@@ -10,3 +10,4 @@ pub mod peer_compare;
 pub mod peer_locking;
 pub mod serve;
 pub mod simulate;
+pub mod worker;

@@ -1,9 +1,11 @@
 //! `spp serve`: the sweep service (HTTP API, SQLite queue, local worker
-//! pool) on its embedded defaults; SIGTERM or ctrl-c stops it cleanly.
+//! pool or Slurm executor) on its embedded defaults; SIGTERM or ctrl-c
+//! stops it cleanly.
 
-use crate::config::Settings;
+use crate::config::{Executor, Settings};
+use crate::slurm::SlurmSettings;
 use crate::startup::Application;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -24,29 +26,106 @@ pub struct ServeArgs {
     /// stopped and queued again.
     #[arg(long, default_value_t = 20.0)]
     pub shutdown_grace: f64,
-    /// Seconds without a heartbeat after which a running job is orphaned.
+    /// Seconds without a heartbeat after which a running job is orphaned
+    /// (the reaper looks every third of it, at most every 10 s).
     #[arg(long, default_value_t = 30.0)]
     pub lease_timeout: f64,
     /// Most jobs in one sweep.
     #[arg(long, default_value_t = 1000)]
     pub max_jobs: usize,
+    /// Who runs the jobs: this process (`local`, --cores at once) or
+    /// `spp worker` tasks submitted to Slurm (`slurm`).
+    #[arg(long, value_enum, default_value_t = ExecutorKind::Local)]
+    pub executor: ExecutorKind,
+    /// --executor slurm: most worker tasks (one CPU each) at once.
+    #[arg(long)]
+    pub slurm_max_workers: Option<usize>,
+    /// --executor slurm: the partition of the tasks.
+    #[arg(long)]
+    pub slurm_partition: Option<String>,
+    /// --executor slurm: one more sbatch option (repeatable), e.g.
+    /// --slurm-sbatch-arg=--time=04:00:00.
+    #[arg(long = "slurm-sbatch-arg", allow_hyphen_values = true)]
+    pub slurm_sbatch_args: Vec<String>,
+    /// --executor slurm: the URL the tasks reach this server at (default:
+    /// http://<bind address>, the host name when bound to all interfaces).
+    #[arg(long)]
+    pub slurm_server_url: Option<String>,
+    /// --executor slurm: seconds a task waits for a job before it ends.
+    #[arg(long, default_value_t = 30.0)]
+    pub slurm_worker_idle: f64,
+    /// --executor slurm: the spp binary the tasks run (default: this one;
+    /// it must be the same build on the compute nodes).
+    #[arg(long)]
+    pub slurm_worker_program: Option<PathBuf>,
+    /// File of the worker token (mode 0600); default
+    /// <data-dir>/worker.token, created on first start.
+    #[arg(long)]
+    pub worker_token_file: Option<PathBuf>,
+    /// File of a token (mode 0600) every route outside /v1/worker then
+    /// needs as `Authorization: Bearer`; required to bind a non-loopback
+    /// address.
+    #[arg(long)]
+    pub api_token_file: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExecutorKind {
+    Local,
+    Slurm,
 }
 
 impl ServeArgs {
-    pub fn settings(&self) -> Settings {
-        Settings {
+    pub fn settings(&self) -> anyhow::Result<Settings> {
+        let executor = match (self.executor, self.slurm_max_workers) {
+            (ExecutorKind::Local, None) => Executor::Local,
+            (ExecutorKind::Local, Some(_)) => {
+                anyhow::bail!("--slurm-max-workers needs --executor slurm")
+            }
+            (ExecutorKind::Slurm, None | Some(0)) => {
+                anyhow::bail!("--executor slurm needs --slurm-max-workers N (N >= 1)")
+            }
+            (ExecutorKind::Slurm, Some(n)) => {
+                anyhow::ensure!(
+                    self.slurm_worker_idle.is_finite() && self.slurm_worker_idle >= 0.0,
+                    "--slurm-worker-idle {}: seconds >= 0 expected",
+                    self.slurm_worker_idle
+                );
+                let mut s = SlurmSettings::new(n);
+                s.partition = self.slurm_partition.clone();
+                s.sbatch_args = self.slurm_sbatch_args.clone();
+                s.server_url = self.slurm_server_url.clone();
+                s.worker_idle_exit = Duration::from_secs_f64(self.slurm_worker_idle);
+                if let Some(p) = &self.slurm_worker_program {
+                    s.worker_program = p.clone();
+                }
+                Executor::Slurm(s)
+            }
+        };
+        let lease_timeout = Duration::from_secs_f64(self.lease_timeout.max(1.0));
+        // Under Slurm the service solves nothing itself.
+        let cores = match executor {
+            Executor::Local => self.cores,
+            Executor::Slurm(_) => 0,
+        };
+        Ok(Settings {
             data_dir: self.data_dir.clone(),
             bind: self.bind,
-            cores: self.cores,
+            cores,
             shutdown_grace: Duration::from_secs_f64(self.shutdown_grace.max(0.0)),
-            lease_timeout: Duration::from_secs_f64(self.lease_timeout.max(1.0)),
+            lease_timeout,
+            reap_interval: (lease_timeout / 3).min(Duration::from_secs(10)),
             max_jobs_per_sweep: self.max_jobs,
+            executor,
+            worker_token_file: self.worker_token_file.clone(),
+            api_token_file: self.api_token_file.clone(),
             ..Settings::default()
-        }
+        })
     }
 }
 
-async fn signal() {
+/// Resolves at SIGTERM or ctrl-c.
+pub(crate) async fn signal() {
     let ctrl_c = tokio::signal::ctrl_c();
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .expect("installing the SIGTERM handler");
@@ -56,7 +135,8 @@ async fn signal() {
     }
 }
 
-pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+/// Log lines on stderr; RUST_LOG overrides the level.
+pub(crate) fn init_logging() {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -65,7 +145,11 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
-    let settings = args.settings();
+}
+
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    init_logging();
+    let settings = args.settings()?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

@@ -273,6 +273,7 @@ impl LocalService {
                 poll_interval: Duration::from_millis(250),
                 frame_stride: settings.frame_stride,
                 worker,
+                exit_when_idle: None,
             },
             handle.clone(),
             Shutdown {

@@ -1,7 +1,10 @@
 //! The JSON API (`/v1/...`, `/metrics`), one file per resource; every
 //! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
-//! The OpenAPI document `openapi.json` describes every route below.
+//! The OpenAPI document `openapi.json` describes every route below. The
+//! worker routes (`/v1/worker/...`, `worker_api.rs`) need the worker
+//! token; the others need the API token when there is one (`auth.rs`).
 
+pub mod auth;
 mod discrepancy;
 mod error;
 mod files;
@@ -11,6 +14,8 @@ mod metrics;
 mod model;
 mod sweeps;
 mod views;
+mod worker_api;
+mod worker_upload;
 
 pub use error::ApiError;
 
@@ -47,7 +52,7 @@ impl AppState {
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 19] = [
+pub const ROUTES: [(&str, &str); 26] = [
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -67,11 +72,31 @@ pub const ROUTES: [(&str, &str); 19] = [
     ("get", "/v1/discrepancy/{id}"),
     ("get", "/v1/discrepancy/{id}/report.json"),
     ("get", "/v1/discrepancy/{id}/report.md"),
+    ("get", "/v1/worker/config"),
+    ("post", "/v1/worker/claim"),
+    ("post", "/v1/worker/jobs/{id}/heartbeat"),
+    ("post", "/v1/worker/jobs/{id}/progress"),
+    ("put", "/v1/worker/jobs/{id}/result"),
+    ("post", "/v1/worker/jobs/{id}/fail"),
+    ("post", "/v1/worker/jobs/{id}/release"),
 ];
 
-pub fn router(state: AppState) -> Router {
+pub fn router(state: AppState, access: auth::Access) -> Router {
     let limit = state.settings.max_body_bytes;
-    Router::new()
+    let workers = worker_api::router(worker_api::WorkerApi {
+        queue: crate::queue::SqliteQueue::new(state.db.clone()),
+        settings: state.settings.clone(),
+        wake: state.pool.clone(),
+        uploads: Default::default(),
+    })
+    .route_layer(axum::middleware::from_fn_with_state(
+        auth::Required {
+            token: access.worker,
+            what: "worker token",
+        },
+        auth::require,
+    ));
+    let mut api = Router::new()
         .route("/v1/health", get(health::health))
         .route("/metrics", get(metrics::metrics))
         .route(
@@ -98,7 +123,17 @@ pub fn router(state: AppState) -> Router {
         .route(
             "/v1/discrepancy/{id}/report.md",
             get(discrepancy::report_md),
-        )
+        );
+    if let Some(token) = access.api {
+        api = api.route_layer(axum::middleware::from_fn_with_state(
+            auth::Required {
+                token,
+                what: "API token",
+            },
+            auth::require,
+        ));
+    }
+    api.nest("/v1/worker", workers)
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })

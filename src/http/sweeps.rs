@@ -137,7 +137,7 @@ pub async fn list(
     let mut sweeps = Vec::with_capacity(rows.len());
     for s in &rows {
         let jobs = store::sweep_jobs(&state.db, s.id).await?;
-        let mut view = sweep_view(s, &jobs, now, state.settings.cores);
+        let mut view = sweep_view(s, &jobs, now, state.settings.job_slots());
         view.jobs.clear();
         sweeps.push(view);
     }
@@ -163,7 +163,7 @@ pub async fn show(
         &s,
         &jobs,
         now_secs(),
-        state.settings.cores,
+        state.settings.job_slots(),
     )))
 }
 
@@ -196,5 +196,7 @@ pub async fn cancel(
         .await?
         .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
     tracing::info!(sweep = id, cancelled = n, "sweep cancelled");
+    // The Slurm executor cancels the tasks that worked on it (if idle).
+    state.pool.wake.notify_one();
     Ok(Json(Cancelled { id, cancelled: n }))
 }

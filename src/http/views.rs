@@ -69,6 +69,11 @@ pub struct JobView {
     pub timings: Timings,
     /// The job whose solve this one reuses (same content hash).
     pub reused_from: Option<i64>,
+    /// Who holds (or last held) the job: `local:...` for the server's own
+    /// pool, else the remote worker's name.
+    pub worker: Option<String>,
+    /// The Slurm job id of the task that holds (or last held) the job.
+    pub slurm_job_id: Option<String>,
     pub links: BTreeMap<&'static str, String>,
 }
 
@@ -112,6 +117,8 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
             solve_seconds: j.solve_seconds,
         },
         reused_from: j.reused_from,
+        worker: j.worker.clone(),
+        slurm_job_id: j.slurm_job_id.clone(),
         links,
     }
 }
@@ -159,6 +166,8 @@ pub struct JobBrief {
     pub id: i64,
     pub state: JobState,
     pub fraction: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slurm_job_id: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -173,6 +182,8 @@ pub struct SweepView {
     pub progress: f64,
     pub eta_seconds: Option<f64>,
     pub done: bool,
+    /// Slurm job ids of the tasks running the sweep's jobs now.
+    pub slurm_job_ids: Vec<String>,
     pub jobs: Vec<JobBrief>,
 }
 
@@ -202,12 +213,20 @@ pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> Swee
         },
         eta_seconds: eta_seconds(jobs, now, cores),
         done: jobs.iter().all(|j| j.state().is_terminal()),
+        slurm_job_ids: jobs
+            .iter()
+            .filter(|j| j.state() == JobState::Running)
+            .filter_map(|j| j.slurm_job_id.clone())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect(),
         jobs: jobs
             .iter()
             .map(|j| JobBrief {
                 id: j.id,
                 state: j.state(),
                 fraction: shown(fraction(j)),
+                slurm_job_id: j.slurm_job_id.clone(),
             })
             .collect(),
     }
@@ -238,6 +257,7 @@ mod tests {
             error: None,
             result_file: None,
             reused_from: None,
+            slurm_job_id: None,
         }
     }
 

@@ -8,7 +8,11 @@
 //! Slurm array task pulling jobs over HTTP, can implement the same trait
 //! against this service without a redesign. [`SqliteQueue`] is the local
 //! implementation; each operation is one SQL statement in `queue/sql/`.
+//! A remote worker (`spp worker`) implements the same trait over the
+//! worker API (`worker::http_queue`), and the server side of that API
+//! completes its jobs with the uploaded file ([`remote`]).
 
+mod remote;
 pub mod sqlite;
 pub mod state;
 pub mod store;
@@ -77,6 +81,25 @@ pub enum QueueError {
         job_id: i64,
         source: serde_json::Error,
     },
+    #[error("{}: {source}", path.display())]
+    File {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    /// A call of the worker API failed (`status` 0: no answer).
+    #[error("{call} at the server: {}", remote_failure(*.status, .message))]
+    Remote {
+        call: &'static str,
+        status: u16,
+        message: String,
+    },
+}
+
+fn remote_failure(status: u16, message: &str) -> String {
+    match status {
+        0 => format!("no answer: {message}"),
+        s => format!("HTTP {s}: {message}"),
+    }
 }
 
 /// What a worker needs from the queue, and nothing more.

@@ -127,6 +127,8 @@ pub struct JobRow {
     pub error: Option<String>,
     pub result_file: Option<String>,
     pub reused_from: Option<i64>,
+    /// The Slurm task that holds (or last held) the job.
+    pub slurm_job_id: Option<String>,
 }
 
 impl JobRow {

@@ -8,14 +8,21 @@
 //! job on `cores` threads: a sweep has many independent jobs, and the
 //! solver's parallel assembly and factorization scale well below linearly
 //! on coarse meshes, so jobs in parallel give the most jobs per hour.
+//!
+//! A remote worker (`spp worker`, [`remote`]) runs this same pool and the
+//! same [`job`] code against the server's queue over HTTP
+//! ([`http_queue::HttpQueue`]), so its result files are the local pool's.
 
+pub mod http_queue;
 mod job;
+pub mod protocol;
+pub mod remote;
 
 use crate::queue::JobQueue;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use tokio::sync::{watch, Notify, Semaphore};
 use tokio::task::JoinSet;
 
@@ -32,8 +39,12 @@ pub struct PoolSettings {
     pub poll_interval: Duration,
     /// Displacement field stored every this many increments.
     pub frame_stride: usize,
-    /// This process's worker name, `local:<pid>:<start ms>`.
+    /// This process's worker name, `local:<pid>:<start ms>` in the
+    /// server's own pool.
     pub worker: String,
+    /// Stop once no job has run, and none could be claimed, for this long
+    /// (`spp worker --exit-when-idle`); `None`: run until stopped.
+    pub exit_when_idle: Option<Duration>,
 }
 
 /// Signals from the server: stop claiming (SIGTERM), and stop running
@@ -74,14 +85,31 @@ pub async fn run_pool<Q: JobQueue>(
     let slots = Arc::new(Semaphore::new(settings.cores));
     let mut stop = shutdown.stop_claiming.clone();
     let mut jobs = JoinSet::new();
+    // Since when no job has been running or claimed.
+    let mut idle_since = Instant::now();
     loop {
-        while jobs.try_join_next().is_some() {}
+        while jobs.try_join_next().is_some() {
+            idle_since = Instant::now();
+        }
+        if !jobs.is_empty() {
+            idle_since = Instant::now();
+        } else if settings
+            .exit_when_idle
+            .is_some_and(|limit| idle_since.elapsed() >= limit)
+        {
+            tracing::info!(
+                idle_seconds = idle_since.elapsed().as_secs_f64(),
+                "no job to run: exiting"
+            );
+            break;
+        }
         let permit = tokio::select! {
             p = slots.clone().acquire_owned() => p.expect("the semaphore is never closed"),
             () = stopped(&mut stop) => break,
         };
         match queue.claim(&settings.worker).await {
             Ok(Some(claimed)) => {
+                idle_since = Instant::now();
                 tracing::info!(
                     job = claimed.lease.job_id,
                     attempt = claimed.lease.attempt,

@@ -31,22 +31,31 @@ pub async fn spawn_app(root: &Path, cores: usize) -> TestApp {
 /// Starts `spp serve --data-dir dir --cores cores extra...` on port 0; its
 /// log goes to `<dir>.log` (appended, across restarts).
 pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
+    spawn_app_env(dir, cores, extra, &[]).await
+}
+
+/// [`spawn_app_in`] with environment variables for the server.
+pub async fn spawn_app_env(
+    dir: &Path,
+    cores: usize,
+    extra: &[&str],
+    env: &[(&str, &Path)],
+) -> TestApp {
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(dir.with_extension("log"))
         .unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spp"))
-        .args([
-            "serve",
-            "--bind",
-            "127.0.0.1:0",
-            "--cores",
-            &cores.to_string(),
-        ])
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_spp"));
+    cmd.args(["serve", "--cores", &cores.to_string()]);
+    if !extra.contains(&"--bind") {
+        cmd.args(["--bind", "127.0.0.1:0"]);
+    }
+    let mut child = cmd
         .arg("--data-dir")
         .arg(dir)
         .args(extra)
+        .envs(env.iter().copied())
         .stdout(Stdio::piped())
         .stderr(log)
         .spawn()

@@ -8,4 +8,5 @@ mod discrepancy;
 mod helpers;
 mod jobs;
 mod queue;
+mod remote;
 mod submit;

@@ -4,6 +4,7 @@ UPDATE jobs
 SET state = 'queued',
     attempts = attempts - 1,
     worker = NULL,
+    slurm_job_id = NULL,
     heartbeat_at = NULL,
     started_at = NULL,
     increment = 0,

@@ -3,6 +3,7 @@
 UPDATE jobs
 SET state = 'queued',
     worker = NULL,
+    slurm_job_id = NULL,
     heartbeat_at = NULL,
     started_at = NULL,
     increment = 0,

@@ -1,0 +1,2 @@
+-- Jobs waiting for a worker.
+SELECT COUNT(*) FROM jobs WHERE state = 'queued'
