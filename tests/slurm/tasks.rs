@@ -82,11 +82,13 @@ async fn a_scancelled_worker_task_loses_its_job_which_then_succeeds_once() {
     assert_eq!(job["attempts"], 1, "given back, not lost: {job}");
     let second = running_on(&job).unwrap();
 
-    // SIGKILL: nothing is given back; the lease lapses (3 s), the job is
-    // queued again with the attempt counted, and a new task takes it.
+    // SIGKILL of the batch step (the worker itself, as the OOM killer or a
+    // lost node would end it): nothing is given back; the lease lapses
+    // (3 s), the job is queued again with the attempt counted, and a new
+    // task takes it. (`--full` would send SIGTERM first.)
     let out = cluster
         .command("scancel")
-        .args(["--signal=KILL", "--full", &second])
+        .args(["--signal=KILL", "--batch", &second])
         .output()
         .unwrap();
     assert!(
