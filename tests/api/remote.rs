@@ -601,3 +601,78 @@ async fn a_non_loopback_address_needs_an_api_token_which_then_guards_the_api() {
     let r = app.get("/v1/worker/config").await;
     assert_eq!(r.status(), 401);
 }
+
+#[tokio::test]
+async fn a_lease_lost_while_the_file_arrives_stores_nothing() {
+    let root = temp_dir();
+    let app = spawn_app(root.path(), 0).await;
+    let hand = Hand {
+        app: &app,
+        token: token(&app),
+    };
+    let (sweep, jobs) = app
+        .submit(&json!({"name": "u", "base": {"mesh_size": 1.0, "u_max": 0.02}}))
+        .await;
+    let id = jobs[0];
+    assert_eq!(hand.claim("remote:a").await["job_id"], id);
+    // A real result file of the same job, so that only the lease can fail.
+    let file = root.path().join("made.h5");
+    let out = Command::new(env!("CARGO_BIN_EXE_spp"))
+        .args(["simulate", "--mesh-size", "1", "--u-max", "0.02", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&file).unwrap();
+    let half = bytes.len() / 2;
+    let (tx, rx) = tokio::sync::mpsc::channel::<Result<Vec<u8>, std::io::Error>>(2);
+    let body = reqwest::Body::wrap_stream(futures_util::stream::unfold(rx, |mut rx| async {
+        rx.recv().await.map(|chunk| (chunk, rx))
+    }));
+    let put = app
+        .client
+        .put(app.url(&format!("/v1/worker/jobs/{id}/result")))
+        .bearer_auth(token(&app))
+        .query(&[
+            ("worker", "remote:a".to_string()),
+            ("attempt", "1".into()),
+            ("sha256", sha256(&bytes)),
+            ("solve_seconds", "1".into()),
+            ("increment", "1".into()),
+            ("u", "0.02".into()),
+        ])
+        .header("content-length", bytes.len())
+        .body(body)
+        .send();
+    let response = tokio::spawn(put);
+    tx.send(Ok(bytes[..half].to_vec())).await.unwrap();
+    let partial = format!("{id}.h5.partial");
+    let start = Instant::now();
+    while !files_in(&app.results_dir()).contains(&partial) {
+        assert!(start.elapsed() < Duration::from_secs(10));
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    // The sweep is cancelled while the rest of the file is on its way.
+    let r = app
+        .client
+        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    tx.send(Ok(bytes[half..].to_vec())).await.unwrap();
+    drop(tx);
+    let r = response.await.unwrap().unwrap();
+    assert_eq!(code(r).await, (409, "lease_lost".into()));
+    assert!(
+        files_in(&app.results_dir()).is_empty(),
+        "{:?}",
+        files_in(&app.results_dir())
+    );
+    let job = app.get_json(&format!("/v1/jobs/{id}")).await;
+    assert_eq!(job["state"], "cancelled", "{job}");
+}
