@@ -520,11 +520,23 @@ async fn sigterm_makes_a_worker_give_its_running_job_back() {
 #[tokio::test]
 async fn a_non_loopback_address_needs_an_api_token_which_then_guards_the_api() {
     let root = temp_dir();
-    let out = Command::new(env!("CARGO_BIN_EXE_spp"))
+    let mut refused = Command::new(env!("CARGO_BIN_EXE_spp"))
         .args(["serve", "--bind", "0.0.0.0:0", "--cores", "0", "--data-dir"])
         .arg(root.path().join("refused"))
-        .output()
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    let start = Instant::now();
+    while refused.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(30) {
+            refused.kill().unwrap();
+            refused.wait().unwrap();
+            panic!("spp serve listened on 0.0.0.0 without an API token");
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let out = refused.wait_with_output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
