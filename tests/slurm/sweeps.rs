@@ -12,7 +12,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn six_jobs() -> Value {
-    json!({"name": "six", "base": {"mesh_size": 1.0, "u_max": 0.2},
+    json!({"name": "six", "base": {"mesh_size": 1.0, "u_max": 0.5},
            "grid": {"hc": [2.8, 1.8, 0.8], "lx": [1.0, 0.5]}})
 }
 
