@@ -307,7 +307,8 @@ async fn an_upload_with_a_wrong_checksum_or_not_a_result_file_is_refused() {
     let c = hand.claim("remote:a").await;
     let id = jobs[0];
     assert_eq!(c["job_id"], id);
-    let bytes = vec![7u8; 300_000];
+    // Larger than the 1 MiB limit of JSON bodies: uploads are not held to it.
+    let bytes = vec![7u8; 3_000_000];
     let r = hand
         .upload(id, "remote:a", 1, bytes.clone(), &sha256(b"other"))
         .await;
@@ -319,7 +320,7 @@ async fn an_upload_with_a_wrong_checksum_or_not_a_result_file_is_refused() {
         "{v}"
     );
     assert!(
-        v["message"].as_str().unwrap().contains("300000 bytes"),
+        v["message"].as_str().unwrap().contains("3000000 bytes"),
         "{v}"
     );
     assert!(files_in(&app.results_dir()).is_empty());
