@@ -3,18 +3,22 @@
 
 pub mod cli;
 pub mod config;
+pub mod data_dir;
 pub mod discrepancy;
 pub mod http;
+pub mod local_service;
 pub mod measured;
 pub mod params;
 pub mod peer;
 pub mod plot;
 pub mod queue;
+pub mod queue_model;
 pub mod results;
 pub mod simulation;
 pub mod slurm;
 pub mod startup;
 pub mod sweep;
+pub mod text;
 pub mod token;
 pub mod vtu;
 pub mod worker;

@@ -1,10 +1,10 @@
 //! Building and running the service from one [`Settings`]: the data
-//! directory (locked: one server per directory), the database (WAL,
-//! migrations), the tokens, the reaper (at start and periodically), the
-//! executor (the worker pool, or the Slurm executor) and the HTTP server,
-//! and the shutdown sequence.
+//! directory ([`DataDir::open`]: lock, database, start-up reap), the
+//! tokens, the periodic reaper, the executor (the worker pool, or the
+//! Slurm executor) and the HTTP server, and the shutdown sequence.
 
 use crate::config::{Executor, Settings};
+use crate::data_dir::DataDir;
 use crate::http::auth::Access;
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
@@ -12,12 +12,9 @@ use crate::slurm::{self, Keeper};
 use crate::token::Token;
 use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
 use anyhow::Context;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::SqlitePool;
-use std::fs::File;
 use std::future::Future;
 use std::sync::Arc;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
@@ -25,44 +22,8 @@ use tokio::sync::watch;
 pub struct Application {
     settings: Settings,
     listener: TcpListener,
-    db: SqlitePool,
-    worker: String,
+    data: DataDir,
     access: Access,
-    _lock: File,
-}
-
-/// Opens (creating) the database in WAL mode and applies `migrations/`.
-pub async fn open_database(settings: &Settings) -> anyhow::Result<SqlitePool> {
-    let options = SqliteConnectOptions::new()
-        .filename(settings.database_path())
-        .create_if_missing(true)
-        .journal_mode(SqliteJournalMode::Wal)
-        .synchronous(SqliteSynchronous::Normal)
-        .foreign_keys(true)
-        .busy_timeout(Duration::from_secs(10));
-    let db = SqlitePoolOptions::new()
-        .max_connections(8)
-        .connect_with(options)
-        .await
-        .with_context(|| format!("opening {}", settings.database_path().display()))?;
-    sqlx::migrate!()
-        .run(&db)
-        .await
-        .context("applying migrations")?;
-    Ok(db)
-}
-
-/// Removes result files a killed process left half-written; never served.
-fn remove_partials(dir: &std::path::Path) -> anyhow::Result<usize> {
-    let mut n = 0;
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.extension().is_some_and(|e| e == "partial") {
-            std::fs::remove_file(&path)?;
-            n += 1;
-        }
-    }
-    Ok(n)
 }
 
 /// Refuses a non-loopback address without an API token, before anything
@@ -95,54 +56,36 @@ fn load_access(settings: &Settings) -> anyhow::Result<Access> {
     Ok(Access { worker, api })
 }
 
+/// `http://<addr>` as tasks on other hosts reach it: a server bound to all
+/// interfaces is named by its host name.
+fn tasks_url(url: &str) -> String {
+    match url
+        .strip_prefix("http://0.0.0.0:")
+        .or(url.strip_prefix("http://[::]:"))
+    {
+        Some(port) => {
+            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|h| h.trim().to_string())
+                .unwrap_or_else(|_| "localhost".into());
+            format!("http://{host}:{port}")
+        }
+        None => url.to_string(),
+    }
+}
+
 impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Application> {
         check_bind(&settings)?;
-        for dir in [settings.results_dir(), settings.tmp_dir()] {
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let lock_path = settings.data_dir.join("spp.lock");
-        let lock = File::create(&lock_path)
-            .with_context(|| format!("creating {}", lock_path.display()))?;
-        lock.try_lock().map_err(|_| {
-            anyhow::anyhow!(
-                "another `spp serve` is using {} (it holds {})",
-                settings.data_dir.display(),
-                lock_path.display()
-            )
-        })?;
+        let data = DataDir::open(&settings).await?;
         let access = load_access(&settings)?;
-        let removed = remove_partials(&settings.results_dir())?;
-        if removed > 0 {
-            tracing::info!(
-                removed,
-                "removed partial result files of an earlier process"
-            );
-        }
-        let db = open_database(&settings).await?;
-        let start_ms = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        let worker = format!("local:{}:{start_ms}", std::process::id());
-        let queue = SqliteQueue::new(db.clone());
-        for r in queue.reap(settings.lease_timeout, true, &worker).await? {
-            tracing::warn!(
-                job = r.job_id,
-                attempts = r.attempts,
-                to = r.to.as_str(),
-                "orphaned job of an earlier process"
-            );
-        }
         let listener = TcpListener::bind(settings.bind)
             .await
             .with_context(|| format!("binding {}", settings.bind))?;
         Ok(Application {
             settings,
             listener,
-            db,
-            worker,
+            data,
             access,
-            _lock: lock,
         })
     }
 
@@ -157,11 +100,10 @@ impl Application {
         let Application {
             settings,
             listener,
-            db,
-            worker,
+            data,
             access,
-            _lock,
         } = self;
+        let (db, worker) = (data.db.clone(), data.worker.clone());
         let url = format!("http://{}", listener.local_addr()?);
         let queue = SqliteQueue::new(db.clone());
         let handle = Arc::new(PoolHandle::default());
@@ -239,23 +181,6 @@ impl Application {
         db.close().await;
         tracing::info!("stopped");
         Ok(())
-    }
-}
-
-/// `http://<addr>` as tasks on other hosts reach it: a server bound to all
-/// interfaces is named by its host name.
-fn tasks_url(url: &str) -> String {
-    match url
-        .strip_prefix("http://0.0.0.0:")
-        .or(url.strip_prefix("http://[::]:"))
-    {
-        Some(port) => {
-            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-                .map(|h| h.trim().to_string())
-                .unwrap_or_else(|_| "localhost".into());
-            format!("http://{host}:{port}")
-        }
-        None => url.to_string(),
     }
 }
 

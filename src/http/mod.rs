@@ -15,6 +15,7 @@ mod model;
 mod sweeps;
 mod views;
 mod worker_api;
+mod worker_lease;
 mod worker_upload;
 
 pub use error::ApiError;
@@ -83,7 +84,7 @@ pub const ROUTES: [(&str, &str); 26] = [
 
 pub fn router(state: AppState, access: auth::Access) -> Router {
     let limit = state.settings.max_body_bytes;
-    let workers = worker_api::router(worker_api::WorkerApi {
+    let workers = worker_api::router(worker_lease::WorkerApi {
         queue: crate::queue::SqliteQueue::new(state.db.clone()),
         settings: state.settings.clone(),
         wake: state.pool.clone(),

@@ -2,17 +2,16 @@
 //! remote workers claim jobs, report heartbeats and progress, upload the
 //! result (`worker_upload.rs`), fail or give a job back. Each call maps
 //! onto one [`JobQueue`] operation on the server's own queue, under the
-//! lease the worker presents; a lease that no longer holds gets 409
-//! `lease_lost` and changes nothing.
+//! lease the worker presents (`worker_lease.rs`); a lease that no longer
+//! holds gets 409 `lease_lost` and changes nothing.
 
-use super::{parse_id, worker_upload, ApiError};
-use crate::config::Settings;
-use crate::queue::{JobQueue, Lease, LeaseStatus, Progress, QueueError, SqliteQueue};
+use super::worker_lease::{answer, body, lease, WorkerApi};
+use super::{worker_upload, ApiError};
+use crate::queue::{JobQueue, LeaseStatus, Progress};
 use crate::sweep::SOLVER_VERSION;
 use crate::worker::protocol::{
     ClaimRequest, ClaimResponse, FailBody, LeaseBody, ProgressBody, WorkerConfig,
 };
-use crate::worker::PoolHandle;
 use axum::extract::rejection::JsonRejection;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
@@ -20,19 +19,6 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post, put};
 use axum::{Json, Router};
 use serde_json::value::RawValue;
-use std::collections::HashSet;
-use std::sync::{Arc, Mutex};
-
-/// What the worker handlers share.
-#[derive(Clone)]
-pub struct WorkerApi {
-    pub queue: SqliteQueue,
-    pub settings: Arc<Settings>,
-    /// Woken when a job is given back, so a local claimer looks at once.
-    pub wake: Arc<PoolHandle>,
-    /// Jobs whose result is being received now (one upload per job).
-    pub uploads: Arc<Mutex<HashSet<i64>>>,
-}
 
 /// The routes under `/v1/worker` (authentication is layered on by the
 /// caller).
@@ -46,44 +32,6 @@ pub fn router<S>(api: WorkerApi) -> Router<S> {
         .route("/jobs/{id}/fail", post(fail))
         .route("/jobs/{id}/release", post(release))
         .with_state(api)
-}
-
-impl From<QueueError> for ApiError {
-    fn from(e: QueueError) -> Self {
-        match e {
-            QueueError::Db(e) => e.into(),
-            e => ApiError::internal(e),
-        }
-    }
-}
-
-pub(super) fn body<T>(body: Result<Json<T>, JsonRejection>) -> Result<T, ApiError> {
-    body.map(|Json(t)| t)
-        .map_err(|r| ApiError::new(r.status(), "invalid_body", r.body_text()))
-}
-
-/// The lease named by the path and the worker's name and attempt.
-pub(super) fn lease(raw_id: &str, worker: String, attempt: i64) -> Result<Lease, ApiError> {
-    Ok(Lease {
-        job_id: parse_id("job", raw_id)?,
-        worker,
-        attempt,
-    })
-}
-
-/// 204 while the lease holds, else 409 `lease_lost`.
-pub(super) fn answer(status: LeaseStatus, lease: &Lease) -> Result<StatusCode, ApiError> {
-    match status {
-        LeaseStatus::Held => Ok(StatusCode::NO_CONTENT),
-        LeaseStatus::Lost => Err(ApiError::conflict(
-            "lease_lost",
-            format!(
-                "job {} is not held by worker {:?} on attempt {}: it was cancelled or \
-                 finished, or its lease lapsed and it was queued again; drop it",
-                lease.job_id, lease.worker, lease.attempt
-            ),
-        )),
-    }
 }
 
 async fn config(State(api): State<WorkerApi>) -> Json<WorkerConfig> {

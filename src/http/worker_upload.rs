@@ -7,7 +7,7 @@
 //! Anything else (a lost lease, a wrong digest, a broken connection, a
 //! killed worker) leaves no file behind and the job as it was.
 
-use super::worker_api::{answer, lease, WorkerApi};
+use super::worker_lease::{answer, lease, WorkerApi};
 use super::ApiError;
 use crate::queue::{Completion, JobQueue, LeaseStatus, Progress};
 use crate::results::reader::read_history;
