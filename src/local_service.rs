@@ -42,6 +42,7 @@ impl LocalService {
                 poll_interval: POLL_INTERVAL,
                 frame_stride: settings.frame_stride,
                 worker: data.worker.clone(),
+                exit_when_idle: None,
             },
             handle.clone(),
             Shutdown {
