@@ -5,11 +5,38 @@
 
 use crate::params::{snap_begun, JobParams};
 use crate::results::writer::ResultWriter;
+use crate::results::ResultError;
 use anyhow::Context;
 use spp_solver::nonlinear::{Control, IncrementReport};
 use spp_solver::spp::record::IncrementRecord;
-use spp_solver::spp::{run_spp, SppSummary};
+use spp_solver::spp::{run_spp, SppError, SppSummary};
 use std::path::Path;
+
+/// The job's parameters fail their validation (the sentences of each).
+#[derive(Debug, thiserror::Error)]
+#[error("invalid parameters: {0}")]
+pub struct InvalidParameters(pub String);
+
+/// The machine-readable code of a failed job's error: the solver's kind of
+/// failure (`SolveError::code`), or `invalid_parameters`,
+/// `invalid_configuration` (no mesh for the geometry), `threads`,
+/// `result_file`; `internal` for anything else.
+pub fn error_code(e: &anyhow::Error) -> &'static str {
+    if let Some(e) = e.downcast_ref::<SppError>() {
+        return match e {
+            SppError::Solve(s) => s.code(),
+            SppError::Mesh(_) => "invalid_configuration",
+            SppError::Threads(_) => "threads",
+        };
+    }
+    if e.downcast_ref::<InvalidParameters>().is_some() {
+        "invalid_parameters"
+    } else if e.downcast_ref::<ResultError>().is_some() {
+        "result_file"
+    } else {
+        "internal"
+    }
+}
 
 /// Where and how often to write.
 #[derive(Clone, Copy, Debug)]
@@ -30,7 +57,7 @@ pub fn run_simulation(
 ) -> anyhow::Result<SppSummary> {
     if let Err(errors) = params.validate() {
         let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
-        anyhow::bail!("invalid parameters: {}", text.join("; "));
+        return Err(InvalidParameters(text.join("; ")).into());
     }
     let spp = params.to_spp(threads);
     // The file is laid out at the first increment, from the run's own mesh.
@@ -77,4 +104,35 @@ pub fn run_simulation(
         w.finish().context("finishing the result file")?;
     }
     Ok(run.summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spp_solver::nonlinear::{ConvergenceFailure, SolveError};
+
+    #[test]
+    fn error_codes_name_the_kind_of_failure() {
+        let stagnated = SppError::Solve(SolveError::NoConvergence {
+            load_factor: 0.5,
+            step: 1e-9,
+            failure: ConvergenceFailure::Stagnated {
+                iterations: 5,
+                residual: 0.3,
+                bound: 1e-8,
+            },
+            attempts: Vec::new(),
+        });
+        let e = anyhow::Error::from(stagnated).context("job 7");
+        assert_eq!(error_code(&e), "stagnated");
+        let e: anyhow::Error = InvalidParameters("lx = 5 is outside (0, 1]".into()).into();
+        assert_eq!(error_code(&e), "invalid_parameters");
+        let io = ResultError::Io {
+            path: "x.h5".into(),
+            source: std::io::Error::other("disk full"),
+        };
+        let e = anyhow::Error::from(io).context("writing the result file");
+        assert_eq!(error_code(&e), "result_file");
+        assert_eq!(error_code(&anyhow::anyhow!("anything else")), "internal");
+    }
 }

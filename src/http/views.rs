@@ -66,6 +66,9 @@ pub struct JobView {
     pub progress: ProgressView,
     pub attempts: i64,
     pub error: Option<String>,
+    /// The kind of `error`, machine-readable: the solver's kind of failure
+    /// (`diverged`, `stagnated`, ...) or what else ended the job.
+    pub error_code: Option<String>,
     pub timings: Timings,
     /// The job whose solve this one reuses (same content hash).
     pub reused_from: Option<i64>,
@@ -98,6 +101,7 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
         },
         attempts: j.attempts,
         error: j.error.clone(),
+        error_code: j.error_code.clone(),
         timings: Timings {
             created_at: time(Some(j.created_at)),
             started_at: time(j.started_at),
@@ -236,6 +240,7 @@ mod tests {
             finished_at: None,
             solve_seconds: solve,
             error: None,
+            error_code: None,
             result_file: None,
             reused_from: None,
         }
@@ -264,6 +269,17 @@ mod tests {
         assert_eq!(v["jobs"][2]["fraction"].to_string(), "0.1", "{v}");
         let v = serde_json::to_value(job_view(&jobs[4], 100.0)).unwrap();
         assert_eq!(v["progress"]["fraction"].to_string(), "0.1235", "{v}");
+    }
+
+    #[test]
+    fn a_failed_job_shows_its_error_and_code() {
+        let mut failed = row("failed", 0.4, Some(0.0), None);
+        failed.error = Some("no convergence ...: stagnated after 5 iterations".into());
+        failed.error_code = Some("stagnated".into());
+        let v = serde_json::to_value(job_view(&failed, 100.0)).unwrap();
+        assert_eq!(v["error_code"], "stagnated", "{v}");
+        let v = serde_json::to_value(job_view(&row("queued", 0.0, None, None), 100.0)).unwrap();
+        assert!(v["error_code"].is_null(), "{v}");
     }
 
     #[test]

@@ -103,10 +103,12 @@ pub trait JobQueue: Clone + Send + Sync + 'static {
         lease: &Lease,
         completion: Completion,
     ) -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
-    /// The job failed for `reason` (not retried: solver errors repeat).
+    /// The job failed for `reason`, of kind `code` (machine-readable, snake
+    /// case); not retried: solver errors repeat.
     fn fail(
         &self,
         lease: &Lease,
+        code: &str,
         reason: &str,
     ) -> impl Future<Output = Result<LeaseStatus, QueueError>> + Send;
     /// The worker gives the job back unfinished (shutdown); it is queued

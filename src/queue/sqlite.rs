@@ -8,6 +8,10 @@ use sqlx::sqlite::SqliteQueryResult;
 use sqlx::{Row, SqlitePool};
 use std::time::Duration;
 
+/// The error code of a job whose worker stopped without a word (no
+/// heartbeat, or a process that is gone).
+pub const WORKER_LOST: &str = "worker_lost";
+
 /// The local queue: a handle on the database pool.
 #[derive(Clone, Debug)]
 pub struct SqliteQueue {
@@ -96,6 +100,7 @@ impl SqliteQueue {
             } else {
                 why
             })
+            .bind(WORKER_LOST)
             .execute(&self.pool)
             .await?;
             if r.rows_affected() == 1 {
@@ -183,12 +188,18 @@ impl JobQueue for SqliteQueue {
         Ok(held(r))
     }
 
-    async fn fail(&self, lease: &Lease, reason: &str) -> Result<LeaseStatus, QueueError> {
+    async fn fail(
+        &self,
+        lease: &Lease,
+        code: &str,
+        reason: &str,
+    ) -> Result<LeaseStatus, QueueError> {
         let r = sqlx::query(include_str!("sql/fail.sql"))
             .bind(lease.job_id)
             .bind(lease.worker.clone())
             .bind(lease.attempt)
             .bind(reason.to_string())
+            .bind(code.to_string())
             .execute(&self.pool)
             .await?;
         Ok(held(r))

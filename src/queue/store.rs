@@ -125,6 +125,8 @@ pub struct JobRow {
     pub finished_at: Option<f64>,
     pub solve_seconds: Option<f64>,
     pub error: Option<String>,
+    /// The machine-readable kind of `error`.
+    pub error_code: Option<String>,
     pub result_file: Option<String>,
     pub reused_from: Option<i64>,
 }

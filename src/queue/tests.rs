@@ -41,7 +41,10 @@ async fn a_job_is_claimed_once_and_only_its_lease_holder_moves_it() {
     let mut stale = a.lease.clone();
     stale.attempt = 7;
     assert_eq!(q.heartbeat(&stale).await.unwrap(), LeaseStatus::Lost);
-    assert_eq!(q.fail(&stale, "no").await.unwrap(), LeaseStatus::Lost);
+    assert_eq!(
+        q.fail(&stale, "internal", "no").await.unwrap(),
+        LeaseStatus::Lost
+    );
     let p = Progress {
         increment: 3,
         u: 0.2,
@@ -118,6 +121,12 @@ async fn the_reaper_requeues_orphans_and_fails_them_on_the_third_attempt() {
     }
     let (state, attempts, error) = state_of(&q, ids[0]).await;
     assert_eq!((state.as_str(), attempts), ("failed", 3));
+    let code = store::job(q.pool(), ids[0])
+        .await
+        .unwrap()
+        .unwrap()
+        .error_code;
+    assert_eq!(code.as_deref(), Some(super::sqlite::WORKER_LOST));
     let error = error.unwrap();
     assert!(
         error.contains("failed after 3 attempts") && error.contains("local:3:0"),

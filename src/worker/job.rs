@@ -5,7 +5,7 @@
 
 use super::PoolSettings;
 use crate::queue::{ClaimedJob, Completion, JobQueue, LeaseStatus, Progress};
-use crate::simulation::{run_simulation, Output};
+use crate::simulation::{error_code, run_simulation, Output};
 use spp_solver::nonlinear::Control;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -129,8 +129,9 @@ pub(super) async fn run_job<Q: JobQueue>(
                 Some(Stop::Shutdown) => queue.release(&lease).await,
                 Some(Stop::LeaseLost) => Ok(LeaseStatus::Lost),
                 None => {
-                    tracing::warn!(job = lease.job_id, "failed: {e:#}");
-                    queue.fail(&lease, &format!("{e:#}")).await
+                    let code = error_code(&e);
+                    tracing::warn!(job = lease.job_id, code, "failed: {e:#}");
+                    queue.fail(&lease, code, &format!("{e:#}")).await
                 }
             }
         }
@@ -138,7 +139,7 @@ pub(super) async fn run_job<Q: JobQueue>(
             remove_partial(&path);
             let msg = format!("the solver panicked: {}", panic_message(join));
             tracing::error!(job = lease.job_id, "{msg}");
-            queue.fail(&lease, &msg).await
+            queue.fail(&lease, "panic", &msg).await
         }
     };
     match reported {

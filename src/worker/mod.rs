@@ -12,6 +12,8 @@
 
 mod job;
 mod pool;
+#[cfg(test)]
+mod tests;
 
 pub use pool::run_pool;
 

@@ -107,8 +107,23 @@ pub enum LinearSolverError {
     Singular { n: usize, solver: &'static str },
     #[error("out of memory factorizing {n} equations")]
     OutOfMemory { n: usize },
+    /// METIS's nested dissection returned an error status.
+    #[error("METIS failed to order {n} equations (status {status})")]
+    Metis { n: usize, status: i32 },
+    /// A graph too large for METIS's 32-bit indices.
+    #[error("{entries} graph entries of {n} equations exceed METIS's 32-bit index range")]
+    IndexRange { n: usize, entries: usize },
     #[error("factorize() or solve() called before analyze() on a matching pattern")]
     NotAnalyzed,
+}
+
+impl LinearSolverError {
+    /// Whether the failure depends on the matrix's values (a singular or
+    /// unfactorizable matrix, which another matrix may not be), rather than
+    /// on resources or the pattern, which a retry does not change.
+    pub fn is_numerical(&self) -> bool {
+        matches!(self, LinearSolverError::Singular { .. })
+    }
 }
 
 /// A direct sparse solver with symbolic reuse.

@@ -9,8 +9,10 @@
 //! tolerance.
 
 use super::newton::{newton_solve, NewtonOutcome, NewtonSettings};
-use super::{Control, IncrementReport, IncrementalSystem, Observer, SolveError, Timings};
-use crate::linalg::{CscMatrix, LinearSolver};
+use super::{
+    Control, ConvergenceFailure, IncrementReport, IncrementalSystem, Observer, SolveError, Timings,
+};
+use crate::linalg::{CscMatrix, LinearSolver, LinearSolverError};
 
 /// Increment control (plain data). Steps are fractions of the load factor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,7 +30,8 @@ pub struct IncrementSettings {
     /// Newton solves after the first when the active set changes.
     pub active_set_passes: usize,
     /// Retry an increment from the previous state (instead of the secant
-    /// predictor) only when Newton failed within this many iterations.
+    /// predictor) only when Newton failed within this many iterations, and
+    /// not after a stagnation or the iteration limit (`retry_from_last_state`).
     pub retry_below_iterations: usize,
     /// When the re-solve after an active-set change fails, keep the state
     /// that converged before the change (the change waits for the next
@@ -69,6 +72,24 @@ pub struct StaticSolution {
     pub timings: Timings,
 }
 
+/// The retry rule after an attempt from the secant predictor failed: start
+/// again from the last converged state only if the failure may be the
+/// predictor's. A solve that stagnated or ran out of iterations went far
+/// from its predictor before it failed, so the step is too long: cut it
+/// back. Any other failure (an evaluation, a divergence, a line search
+/// without decrease, a singular matrix, changes still pending) may come
+/// from a poor start, if it came within `retry_below_iterations`.
+fn retry_from_last_state(
+    failure: &ConvergenceFailure,
+    iterations: usize,
+    settings: &IncrementSettings,
+) -> bool {
+    match failure {
+        ConvergenceFailure::Stagnated { .. } | ConvergenceFailure::IterationLimit { .. } => false,
+        _ => iterations <= settings.retry_below_iterations,
+    }
+}
+
 /// One increment solved at its target: Newton, then the active-set passes.
 struct Solved {
     newton: NewtonOutcome,
@@ -87,8 +108,18 @@ struct Failures {
     /// Why each failed, with its iterations and times.
     reasons: Vec<String>,
     iterations: usize,
-    /// The last one's reason.
-    last: String,
+    /// The last one's failure.
+    last: Option<ConvergenceFailure>,
+}
+
+/// What became of an increment's attempts.
+enum Attempts {
+    Solved(Solved),
+    /// Every attempt failed: cut the step back.
+    Failed,
+    /// The linear solver failed in a way no shorter step or other start
+    /// state can mend ([`ConvergenceFailure::is_fatal`]): stop the run.
+    Fatal(LinearSolverError),
 }
 
 /// The driver's state between increments, and its work space.
@@ -143,26 +174,34 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
     let mut failures = Failures::default();
     while d.lambda < 1.0 {
         if reports.len() >= settings.max_increments {
-            return Err(SolveError::NoConvergence {
+            return Err(SolveError::IncrementLimit {
                 load_factor: d.lambda,
                 step: d.step,
-                reason: format!("{} increments reached", settings.max_increments),
-                attempts: Vec::new(),
+                increments: settings.max_increments,
             });
         }
         let target = (d.lambda + d.step).min(1.0);
-        let Some(solved) = d.increment(target, &mut failures) else {
-            cutbacks += 1;
-            d.step *= settings.cutback;
-            if d.step < settings.min_step {
-                return Err(SolveError::NoConvergence {
+        let solved = match d.increment(target, &mut failures) {
+            Attempts::Solved(solved) => solved,
+            Attempts::Fatal(error) => {
+                return Err(SolveError::Linear {
                     load_factor: d.lambda,
-                    step: d.step,
-                    reason: failures.last,
-                    attempts: failures.reasons,
-                });
+                    error,
+                })
             }
-            continue;
+            Attempts::Failed => {
+                cutbacks += 1;
+                d.step *= settings.cutback;
+                if d.step < settings.min_step {
+                    return Err(SolveError::NoConvergence {
+                        load_factor: d.lambda,
+                        step: d.step,
+                        failure: failures.last.expect("a failed attempt names its failure"),
+                        attempts: failures.reasons,
+                    });
+                }
+                continue;
+            }
         };
         let report = d.accept(target, solved, reports.len() + 1, cutbacks, &mut failures);
         cutbacks = 0;
@@ -188,13 +227,14 @@ pub fn solve_incrementally<S: IncrementalSystem, O: Observer<S>>(
 
 impl<S: IncrementalSystem> Driver<'_, S> {
     /// Solves the increment to `target`: from the secant predictor, then
-    /// (if that failed early) from the last state. None: every attempt
-    /// failed (each logged in `failures`), and the system is rolled back.
-    fn increment(&mut self, target: f64, failures: &mut Failures) -> Option<Solved> {
+    /// from the last state if the first attempt's failure says the
+    /// predictor may be to blame ([`retry_from_last_state`]). Each failed
+    /// attempt is logged in `failures` and rolled back.
+    fn increment(&mut self, target: f64, failures: &mut Failures) -> Attempts {
         let h = target - self.lambda;
         let mut attempts: Vec<bool> = vec![self.u_prev.is_some(), false];
         attempts.dedup();
-        failures.last = String::new();
+        failures.last = None;
         for use_secant in attempts {
             self.trial.copy_from_slice(&self.u);
             if let (true, Some((up, lp))) = (use_secant, &self.u_prev) {
@@ -207,39 +247,40 @@ impl<S: IncrementalSystem> Driver<'_, S> {
             let o = &mut solved.newton;
             // (The step is compared with a margin: lambda + step - lambda need not
             // be the step exactly, and the step may have been capped to the limit.)
-            if o.converged
+            if o.converged()
                 && solved.pending > 0
                 && h > self.settings.pending_step_limit * (1.0 + 1e-9)
             {
-                o.converged = false;
-                o.failure = Some(format!(
-                    "{} active-set changes still pending after {} passes",
-                    solved.pending, solved.passes
-                ));
+                o.failure = Some(ConvergenceFailure::ActiveSetPending {
+                    pending: solved.pending,
+                    passes: solved.passes,
+                });
             }
-            if o.converged {
-                return Some(solved);
-            }
+            let Some(failure) = o.failure.take() else {
+                return Attempts::Solved(solved);
+            };
             self.system.rollback();
-            // A predictor that led Newton far (many iterations) before it
-            // failed was not the problem: the step is too long.
-            let early = o.iterations <= self.settings.retry_below_iterations;
             let t = &o.timings;
             failures.iterations += o.iterations;
             failures.reasons.push(format!(
-                "lambda {target:.9}: {} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
-                o.failure.as_deref().unwrap_or("no convergence"),
+                "lambda {target:.9}: {failure} ({} iterations; assembly {:.2}s factor {:.2}s solve {:.2}s)",
                 o.iterations,
                 t.assembly.as_secs_f64(),
                 t.factorization.as_secs_f64(),
                 t.solve.as_secs_f64(),
             ));
-            failures.last = o.failure.take().unwrap_or_default();
-            if !early {
+            if let ConvergenceFailure::LinearSolver(e) = failure {
+                if failure.is_fatal() {
+                    return Attempts::Fatal(e);
+                }
+            }
+            let retry = retry_from_last_state(&failure, o.iterations, self.settings);
+            failures.last = Some(failure);
+            if !retry {
                 break;
             }
         }
-        None
+        Attempts::Failed
     }
 
     /// Newton from the trial state at `target`, then the active-set loop:
@@ -247,7 +288,7 @@ impl<S: IncrementalSystem> Driver<'_, S> {
     fn solve_with_active_set(&mut self, target: f64) -> Solved {
         let mut o = self.newton_solve(target);
         let (mut passes, mut pending, mut discarded) = (0, 0, 0);
-        while o.converged {
+        while o.converged() {
             let before = pending;
             pending = self.system.update_active_set(target, &self.trial);
             // Stop when the set no longer settles (points cycling between
@@ -259,7 +300,7 @@ impl<S: IncrementalSystem> Driver<'_, S> {
             passes += 1;
             self.converged.copy_from_slice(&self.trial);
             let again = self.newton_solve(target);
-            if !again.converged && self.settings.keep_state_on_failed_pass {
+            if !again.converged() && self.settings.keep_state_on_failed_pass {
                 if let Some(iterations) = self.keep_state_before(target, &mut o, &again) {
                     discarded += iterations;
                     break;
@@ -297,9 +338,10 @@ impl<S: IncrementalSystem> Driver<'_, S> {
         self.total.assembly += t.elapsed();
         o.iterations += again.iterations;
         o.timings += again.timings;
+        let why = again.failure.as_ref().map(ToString::to_string);
         self.kept_states.push(format!(
             "lambda {target:.9}: active-set pass failed ({}), kept the state before it",
-            again.failure.as_deref().unwrap_or("no convergence")
+            why.as_deref().unwrap_or("no convergence")
         ));
         Some(again.iterations)
     }

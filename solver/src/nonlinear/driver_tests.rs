@@ -5,8 +5,8 @@
 
 use super::driver::{solve_incrementally, IncrementSettings};
 use super::{
-    Control, EvaluationError, IncrementReport, IncrementalSystem, NewtonSettings, SolveError,
-    StaticSolution,
+    newton_solve, Control, ConvergenceFailure, EvaluationError, IncrementReport, IncrementalSystem,
+    NewtonSettings, SolveError, StaticSolution,
 };
 use crate::linalg::{CscMatrix, CscPattern, LinearSolver, LinearSolverError};
 use std::sync::Arc;
@@ -23,6 +23,9 @@ enum Trouble {
     Cycling,
     /// A re-solve there has no solution (the residual stays positive).
     FailingPass,
+    /// Newton's tangent there is ten times too stiff: the residual falls
+    /// by a tenth per iteration, so every solve stagnates.
+    Stagnating,
 }
 
 struct Toy {
@@ -76,8 +79,10 @@ impl IncrementalSystem for Toy {
             k = 2.0 * (x - 0.5);
         }
         residual[0] = r;
+        let stiff =
+            self.trouble == Trouble::Stagnating && (self.window.0..self.window.1).contains(&lambda);
         if let Some(t) = tangent {
-            t.values[0] = k * self.tangent_factor;
+            t.values[0] = k * self.tangent_factor * if stiff { 10.0 } else { 1.0 };
         }
         self.scale = (lambda * F).max(1.0);
         Ok(())
@@ -286,7 +291,7 @@ fn a_failed_run_returns_the_attempts_of_its_last_increment() {
     let SolveError::NoConvergence {
         load_factor,
         step,
-        reason,
+        failure,
         attempts,
     } = err
     else {
@@ -306,5 +311,193 @@ fn a_failed_run_returns_the_attempts_of_its_last_increment() {
         attempts.iter().all(|a| a.starts_with("lambda 0.")),
         "{attempts:?}"
     );
-    assert!(attempts.last().unwrap().contains(&reason));
+    assert!(attempts.last().unwrap().contains(&failure.to_string()));
+}
+
+/// The scalar solve, failing with `error` from factorization `from` on
+/// (`once`: at that one only).
+struct Failing {
+    inner: Scalar,
+    calls: usize,
+    from: usize,
+    once: bool,
+    error: LinearSolverError,
+}
+
+impl LinearSolver for Failing {
+    fn name(&self) -> &'static str {
+        "failing"
+    }
+    fn analyze(&mut self, p: &Arc<CscPattern>) -> Result<(), LinearSolverError> {
+        self.inner.analyze(p)
+    }
+    fn factorize(&mut self, m: &CscMatrix) -> Result<(), LinearSolverError> {
+        self.calls += 1;
+        if self.calls == self.from || (!self.once && self.calls > self.from) {
+            return Err(self.error);
+        }
+        self.inner.factorize(m)
+    }
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolverError> {
+        self.inner.solve_in_place(rhs)
+    }
+}
+
+fn failing(from: usize, once: bool, error: LinearSolverError) -> Failing {
+    Failing {
+        inner: Scalar(1.0),
+        calls: 0,
+        from,
+        once,
+        error,
+    }
+}
+
+// A linear solver out of memory (or of METIS's index range) fails the same
+// way at any step: the run stops at that factorization with the typed
+// error, instead of cutting the step back to `min_step`.
+#[test]
+fn a_failure_of_the_linear_solver_s_resources_stops_the_run() {
+    let mut linear = failing(10, false, LinearSolverError::OutOfMemory { n: 1 });
+    let mut all = |_: &Toy, _: &[f64], _: &IncrementReport| Control::Continue;
+    let err = solve_incrementally(
+        &mut Toy::new(Trouble::None),
+        &mut linear,
+        vec![0.0],
+        &NewtonSettings::default(),
+        &settings(),
+        &mut all,
+    )
+    .expect_err("factorization 10 fails");
+    assert!(
+        matches!(
+            err,
+            SolveError::Linear {
+                error: LinearSolverError::OutOfMemory { n: 1 },
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert_eq!(err.code(), "linear_solver");
+    assert_eq!(linear.calls, 10, "no factorization after the fatal one");
+}
+
+// A singular matrix is the matrix's, not the solver's: the increment is
+// tried again (from the last state, then shorter) and the run goes on.
+#[test]
+fn a_singular_matrix_is_tried_again() {
+    let error = LinearSolverError::Singular {
+        n: 1,
+        solver: "failing",
+    };
+    let mut linear = failing(10, true, error);
+    let mut all = |_: &Toy, _: &[f64], _: &IncrementReport| Control::Continue;
+    let sol = solve_incrementally(
+        &mut Toy::new(Trouble::None),
+        &mut linear,
+        vec![0.0],
+        &NewtonSettings::default(),
+        &settings(),
+        &mut all,
+    )
+    .expect("one singular factorization is passed");
+    assert!((sol.u[0] - exact_end()).abs() < 1e-10, "{}", sol.u[0]);
+    let failed: Vec<&String> = sol.increments.iter().flat_map(|r| &r.failures).collect();
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert!(failed[0].contains("singular"), "{failed:?}");
+}
+
+// The retry rule by kind: a stagnated attempt went far from its predictor,
+// so the increment is cut back without a second attempt from the last
+// state (even with `retry_below_iterations` unlimited): every failed
+// attempt of the run has a target of its own. The error carries the
+// stagnation's numbers.
+#[test]
+fn a_stagnated_attempt_is_cut_back_without_a_retry_from_the_last_state() {
+    let s = IncrementSettings {
+        min_step: 1e-3,
+        retry_below_iterations: usize::MAX,
+        ..settings()
+    };
+    let newton = NewtonSettings {
+        stagnation_iterations: 5,
+        ..NewtonSettings::default()
+    };
+    let mut toy = Toy::new(Trouble::Stagnating);
+    let mut failed: Vec<String> = Vec::new();
+    let mut collect = |_: &Toy, _: &[f64], r: &IncrementReport| {
+        failed.extend(r.failures.iter().cloned());
+        Control::Continue
+    };
+    let err = solve_incrementally(
+        &mut toy,
+        &mut Scalar(1.0),
+        vec![0.0],
+        &newton,
+        &s,
+        &mut collect,
+    )
+    .expect_err("no increment passes the window");
+    let SolveError::NoConvergence {
+        load_factor,
+        failure:
+            ConvergenceFailure::Stagnated {
+                iterations,
+                residual,
+                bound,
+            },
+        attempts,
+        ..
+    } = &err
+    else {
+        panic!("{err:?}");
+    };
+    assert!(*iterations >= 5 && residual > bound, "{err}");
+    assert!(*load_factor > 0.0, "the secant predictor was there: {err}");
+    assert_eq!(err.code(), "stagnated");
+    failed.extend(attempts.iter().cloned());
+    let targets: Vec<&str> = failed
+        .iter()
+        .map(|a| a.split(':').next().unwrap())
+        .collect();
+    let mut distinct = targets.clone();
+    distinct.dedup();
+    assert!(targets.len() >= 3, "{failed:?}");
+    assert!(failed.iter().all(|a| a.contains("stagnated")), "{failed:?}");
+    assert_eq!(distinct, targets, "one attempt per target: {failed:?}");
+}
+
+// Newton's failures carry their numbers: out of iterations at a residual
+// above the bound.
+#[test]
+fn newton_failures_carry_their_numbers() {
+    let mut toy = Toy::new(Trouble::None);
+    toy.tangent_factor = 1.25;
+    let mut tangent = toy.new_tangent();
+    let mut u = vec![0.0];
+    let settings = NewtonSettings {
+        max_iterations: 3,
+        ..NewtonSettings::default()
+    };
+    let o = newton_solve(
+        &mut toy,
+        &mut Scalar(1.0),
+        &mut tangent,
+        1.0,
+        &mut u,
+        &settings,
+    );
+    let Some(ConvergenceFailure::IterationLimit {
+        iterations,
+        residual,
+        bound,
+    }) = o.failure
+    else {
+        panic!("{:?}", o.failure);
+    };
+    assert_eq!((iterations, o.iterations), (3, 3));
+    assert!(residual > bound && bound > 0.0, "{residual} {bound}");
+    assert_eq!(residual, *o.residual_history.last().unwrap());
+    assert_eq!(o.failure.unwrap().code(), "iteration_limit");
 }

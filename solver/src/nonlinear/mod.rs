@@ -10,12 +10,14 @@
 mod driver;
 #[cfg(test)]
 mod driver_tests;
+mod failure;
 mod newton;
 
 pub use driver::{solve_incrementally, IncrementSettings, StaticSolution};
+pub use failure::{ConvergenceFailure, SolveError};
 pub use newton::{newton_solve, NewtonOutcome, NewtonSettings};
 
-use crate::linalg::{CscMatrix, LinearSolverError};
+use crate::linalg::CscMatrix;
 use std::time::Duration;
 
 /// Why evaluating the system failed at a trial state (the step is retried
@@ -141,22 +143,4 @@ impl<S: ?Sized, F: FnMut(&S, &[f64], &IncrementReport) -> Control> Observer<S> f
     fn increment(&mut self, system: &S, u: &[f64], report: &IncrementReport) -> Control {
         self(system, u, report)
     }
-}
-
-/// Why a solve stopped without reaching lambda = 1.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum SolveError {
-    #[error("no convergence at load factor {load_factor:.6} with the smallest step {step:.3e}: {reason}")]
-    NoConvergence {
-        load_factor: f64,
-        step: f64,
-        reason: String,
-        /// Why each attempt at the last increment failed (for diagnosis:
-        /// not part of the message).
-        attempts: Vec<String>,
-    },
-    #[error("cancelled by the observer at load factor {load_factor:.6}")]
-    Cancelled { load_factor: f64 },
-    #[error("linear solver: {0}")]
-    Linear(#[from] LinearSolverError),
 }

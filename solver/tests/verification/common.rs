@@ -113,7 +113,7 @@ pub fn augment(
             return k;
         }
         let o = newton_solve(problem, &mut lu, &mut tangent, lambda, u, &contact_newton());
-        assert!(o.converged, "augmented solve: {:?}", o.failure);
+        assert!(o.converged(), "augmented solve: {:?}", o.failure);
         problem.commit(lambda, u);
     }
     panic!("augmentation did not converge in {max_updates} updates");

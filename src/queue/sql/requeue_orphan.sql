@@ -1,5 +1,5 @@
 -- Queue an orphaned job (?1, ?2, ?3) again; the attempt counts. ?4 says
--- what happened, shown until the job finishes.
+-- what happened and ?5 is its code, shown until the job finishes.
 UPDATE jobs
 SET state = 'queued',
     worker = NULL,
@@ -7,5 +7,6 @@ SET state = 'queued',
     started_at = NULL,
     increment = 0,
     u = 0,
-    error = ?4
+    error = ?4,
+    error_code = ?5
 WHERE id = ?1 AND worker = ?2 AND attempts = ?3 AND state = 'running'

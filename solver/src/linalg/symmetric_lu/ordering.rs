@@ -88,7 +88,10 @@ pub(super) fn dissection_of_subgraph(
     let (col_ptr, row_idx) = induced(p, members, false);
     // METIS indexes in 32 bits.
     if row_idx.len() >= metis_sys::idx_t::MAX as usize {
-        return Err(LinearSolverError::OutOfMemory { n: p.n });
+        return Err(LinearSolverError::IndexRange {
+            n: p.n,
+            entries: row_idx.len(),
+        });
     }
     let to_idx = |v: &[usize]| -> Vec<metis_sys::idx_t> {
         v.iter().map(|&x| x as metis_sys::idx_t).collect()
@@ -117,7 +120,10 @@ pub(super) fn dissection_of_subgraph(
         )
     };
     if status != metis_sys::rstatus_et_METIS_OK {
-        return Err(LinearSolverError::OutOfMemory { n: p.n });
+        return Err(LinearSolverError::Metis {
+            n: p.n,
+            status: status as i32,
+        });
     }
     Ok(perm.iter().map(|&i| members[i as usize]).collect())
 }
