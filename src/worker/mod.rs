@@ -9,9 +9,16 @@
 //! job on `cores` threads: a sweep has many independent jobs, and the
 //! solver's parallel assembly and factorization scale well below linearly
 //! on coarse meshes, so jobs in parallel give the most jobs per hour.
+//!
+//! A remote worker (`spp worker`, [`remote`]) runs this same pool and the
+//! same [`job`] code against the server's queue over HTTP
+//! ([`http_queue::HttpQueue`]), so its result files are the local pool's.
 
+pub mod http_queue;
 mod job;
 mod pool;
+pub mod protocol;
+pub mod remote;
 #[cfg(test)]
 mod tests;
 
@@ -35,8 +42,12 @@ pub struct PoolSettings {
     pub poll_interval: Duration,
     /// Displacement field stored every this many increments.
     pub frame_stride: usize,
-    /// This process's worker name, `local:<pid>:<start ms>`.
+    /// This process's worker name, `local:<pid>:<start ms>` in the
+    /// server's own pool.
     pub worker: String,
+    /// Stop once no job has run, and none could be claimed, for this long
+    /// (`spp worker --exit-when-idle`); `None`: run until stopped.
+    pub exit_when_idle: Option<Duration>,
 }
 
 /// Signals from the server: stop claiming (SIGTERM), and stop running

@@ -1,10 +1,13 @@
 //! The pool's loop: claim a job whenever a slot is free, run it beside the
-//! others, and on shutdown stop claiming and wait for the running jobs.
+//! others, and on shutdown stop claiming and wait for the running jobs;
+//! with `exit_when_idle`, also stop once there has been nothing to do for
+//! that long.
 
 use super::{job, stopped, PoolHandle, PoolSettings, Shutdown};
 use crate::queue::JobQueue;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
+use std::time::Instant;
 use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 
@@ -19,14 +22,31 @@ pub async fn run_pool<Q: JobQueue>(
     let slots = Arc::new(Semaphore::new(settings.cores));
     let mut stop = shutdown.stop_claiming.clone();
     let mut jobs = JoinSet::new();
+    // Since when no job has been running or claimed.
+    let mut idle_since = Instant::now();
     loop {
-        while jobs.try_join_next().is_some() {}
+        while jobs.try_join_next().is_some() {
+            idle_since = Instant::now();
+        }
+        if !jobs.is_empty() {
+            idle_since = Instant::now();
+        } else if settings
+            .exit_when_idle
+            .is_some_and(|limit| idle_since.elapsed() >= limit)
+        {
+            tracing::info!(
+                idle_seconds = idle_since.elapsed().as_secs_f64(),
+                "no job to run: exiting"
+            );
+            break;
+        }
         let permit = tokio::select! {
             p = slots.clone().acquire_owned() => p.expect("the semaphore is never closed"),
             () = stopped(&mut stop) => break,
         };
         match queue.claim(&settings.worker).await {
             Ok(Some(claimed)) => {
+                idle_since = Instant::now();
                 tracing::info!(
                     job = claimed.lease.job_id,
                     attempt = claimed.lease.attempt,

@@ -44,6 +44,7 @@ async fn a_failed_job_is_stored_with_its_error_code() {
             poll_interval: Duration::from_millis(20),
             frame_stride: 10,
             worker: data.worker.clone(),
+            exit_when_idle: None,
         },
         Arc::new(PoolHandle::default()),
         Shutdown {
