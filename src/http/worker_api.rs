@@ -162,6 +162,15 @@ async fn fail(
     b: Result<Json<FailBody>, JsonRejection>,
 ) -> Result<StatusCode, ApiError> {
     let b = body(b)?;
+    if !is_code(&b.code) {
+        return Err(ApiError::unprocessable(
+            "invalid_error_code",
+            format!(
+                "code {:?} is not an error code: 1 to 40 lowercase letters and underscores",
+                b.code
+            ),
+        ));
+    }
     let lease = lease(&id, b.worker, b.attempt)?;
     let mut reason = b.reason;
     if reason.len() > MAX_REASON {
@@ -176,7 +185,15 @@ async fn fail(
         worker = lease.worker,
         "failed remotely: {reason}"
     );
-    answer(api.queue.fail(&lease, &reason).await?, &lease)
+    answer(api.queue.fail(&lease, &b.code, &reason).await?, &lease)
+}
+
+/// An error code: 1 to 40 lowercase ASCII letters and underscores,
+/// starting with a letter.
+fn is_code(code: &str) -> bool {
+    code.len() <= 40
+        && code.starts_with(|c: char| c.is_ascii_lowercase())
+        && code.chars().all(|c| c.is_ascii_lowercase() || c == '_')
 }
 
 async fn release(

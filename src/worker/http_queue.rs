@@ -353,11 +353,17 @@ impl JobQueue for HttpQueue {
         r
     }
 
-    async fn fail(&self, lease: &Lease, reason: &str) -> Result<LeaseStatus, QueueError> {
+    async fn fail(
+        &self,
+        lease: &Lease,
+        code: &str,
+        reason: &str,
+    ) -> Result<LeaseStatus, QueueError> {
         let body = FailBody {
             worker: lease.worker.clone(),
             attempt: lease.attempt,
             reason: reason.to_string(),
+            code: code.to_string(),
         };
         self.retried(|| self.lease_call("fail", lease, "fail", &body))
             .await

@@ -19,6 +19,8 @@ mod job;
 mod pool;
 pub mod protocol;
 pub mod remote;
+#[cfg(test)]
+mod tests;
 
 pub use pool::run_pool;
 

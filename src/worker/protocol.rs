@@ -76,6 +76,15 @@ pub struct FailBody {
     pub worker: String,
     pub attempt: i64,
     pub reason: String,
+    /// The failure's machine-readable kind (`simulation::error_code`),
+    /// stored as the job's `error_code`; a worker that sends none says
+    /// `internal`.
+    #[serde(default = "internal")]
+    pub code: String,
+}
+
+fn internal() -> String {
+    "internal".into()
 }
 
 /// Query of the upload; the body is the finished result file.

@@ -689,3 +689,35 @@ async fn a_lease_lost_while_the_file_arrives_stores_nothing() {
     let job = app.get_json(&format!("/v1/jobs/{id}")).await;
     assert_eq!(job["state"], "cancelled", "{job}");
 }
+
+// A remote worker's failure is stored with its code, as GET /v1/jobs/{id}
+// then shows it; a code that is not one is refused and changes nothing.
+#[tokio::test]
+async fn a_remote_failure_keeps_its_error_code() {
+    let root = temp_dir();
+    let app = spawn_app(root.path(), 0).await;
+    let hand = Hand {
+        app: &app,
+        token: token(&app),
+    };
+    let (_, jobs) = app
+        .submit(&json!({"name": "f", "base": {"mesh_size": 1.0, "u_max": 0.02}}))
+        .await;
+    let c = hand.claim("remote:f").await;
+    assert_eq!(c["job_id"].as_i64(), Some(jobs[0]), "{c}");
+    let path = format!("/jobs/{}/fail", jobs[0]);
+    let lease = |code: &str| json!({"worker": "remote:f", "attempt": 1, "reason": "no convergence: stagnated", "code": code});
+    let r = hand.post(&path, lease("Not A Code")).await;
+    assert_eq!(code(r).await, (422, "invalid_error_code".into()));
+    let job = app.get_json(&format!("/v1/jobs/{}", jobs[0])).await;
+    assert_eq!(job["state"], "running", "{job}");
+    let r = hand.post(&path, lease("stagnated")).await;
+    assert_eq!(r.status(), 204);
+    let job = app.get_json(&format!("/v1/jobs/{}", jobs[0])).await;
+    assert_eq!(
+        (job["state"].as_str(), job["error_code"].as_str()),
+        (Some("failed"), Some("stagnated")),
+        "{job}"
+    );
+    assert_eq!(job["error"], "no convergence: stagnated");
+}
