@@ -28,7 +28,7 @@ start_server
 cases=$(printf '%s\n' "${configs[@]}" | awk '{printf "%s{\"lx\": %s, \"hc\": %s}", (NR > 1 ? "," : ""), $1, $2}')
 c0=$(cpu "$server")
 t0=$(date +%s.%N)
-curl -sf -X POST "$url/v1/sweeps" -d "{\"name\": \"bench\", \"base\": {\"mesh_size\": 1.0, \"u_max\": 0.5}, \"cases\": [$cases]}" > /dev/null
+curl -sf -X POST "$url/v1/sweeps" -H 'Content-Type: application/json' -d "{\"name\": \"bench\", \"base\": {\"mesh_size\": 1.0, \"u_max\": 0.5}, \"cases\": [$cases]}" > /dev/null
 until curl -sf "$url/v1/sweeps/1" | grep -q '"done":true'; do sleep 0.2; done
 t1=$(date +%s.%N)
 service=$(awk "BEGIN {print $t1 - $t0}")

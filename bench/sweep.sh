@@ -16,7 +16,7 @@ source bench/common.sh
 start_server
 
 echo "l_x = 0 (refused by design):"
-curl -s -X POST "$url/v1/sweeps" \
+curl -s -X POST "$url/v1/sweeps" -H 'Content-Type: application/json' \
   -d "{\"name\": \"lx0\", \"base\": {\"mesh_size\": $s}, \"cases\": [{\"lx\": 0, \"hc\": 2.8}]}"
 echo
 cases=
@@ -28,7 +28,7 @@ done
 load0=$(load)
 c0=$(cpu "$server")
 t0=$(date +%s.%N)
-id=$(curl -sf -X POST "$url/v1/sweeps" \
+id=$(curl -sf -X POST "$url/v1/sweeps" -H 'Content-Type: application/json' \
   -d "{\"name\": \"paper\", \"base\": {\"mesh_size\": $s, \"substrate_element\": $se, \"mu\": 0.4}, \"cases\": [$cases]}" |
   sed -E 's/.*"id": ?([0-9]+).*/\1/')
 until curl -sf "$url/v1/sweeps/$id" | grep -q '"done":true'; do sleep 1; done

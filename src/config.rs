@@ -30,6 +30,9 @@ pub struct Settings {
     pub shutdown_grace: Duration,
     /// Displacement field stored every this many increments.
     pub frame_stride: usize,
+    /// Connection, upload, download and cross-site limits of the HTTP
+    /// service, and the workflow runner's size.
+    pub limits: ServiceLimits,
 }
 
 impl Default for Settings {
@@ -45,6 +48,7 @@ impl Default for Settings {
             reap_interval: Duration::from_secs(10),
             shutdown_grace: Duration::from_secs(20),
             frame_stride: 10,
+            limits: ServiceLimits::default(),
         }
     }
 }
@@ -61,5 +65,50 @@ impl Settings {
     /// Scratch space (sweep files being built).
     pub fn tmp_dir(&self) -> PathBuf {
         self.data_dir.join("tmp")
+    }
+}
+
+/// What one client can hold of the service, and whom it answers
+/// (docs/service-limits.md).
+#[derive(Clone, Debug)]
+pub struct ServiceLimits {
+    /// A request's head must arrive within this long, counted from the
+    /// connection's start or the end of the previous answer: it is also
+    /// the idle keep-alive timeout.
+    pub header_read_timeout: Duration,
+    /// A request body must arrive in full within this long.
+    pub upload_timeout: Duration,
+    /// Connections served at once; more wait in the listen backlog. Capped
+    /// at start by the open-file limit (less a reserve for the database,
+    /// result files and HDF5).
+    pub max_connections: usize,
+    /// Downloads built on request (input decks, sweep files, sweep plots)
+    /// at once; more get 503 with `Retry-After`.
+    pub heavy_downloads: usize,
+    /// A streamed download whose reader takes nothing for this long is
+    /// abandoned.
+    pub download_stall: Duration,
+    /// Host names (`name` or `name:port`) this server answers to besides
+    /// its bound address and, on a loopback or wildcard address,
+    /// `localhost`.
+    pub allowed_hosts: Vec<String>,
+    /// Discrepancy workflows at once (each waits on its sweeps).
+    pub workflow_slots: usize,
+    /// Most measured files in one discrepancy workflow.
+    pub max_workflow_files: usize,
+}
+
+impl Default for ServiceLimits {
+    fn default() -> Self {
+        ServiceLimits {
+            header_read_timeout: Duration::from_secs(10),
+            upload_timeout: Duration::from_secs(30),
+            max_connections: 512,
+            heavy_downloads: 2,
+            download_stall: Duration::from_secs(30),
+            allowed_hosts: Vec::new(),
+            workflow_slots: 2,
+            max_workflow_files: 20,
+        }
     }
 }

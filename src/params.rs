@@ -151,6 +151,36 @@ impl JobParams {
         }
     }
 
+    /// The same job with every `-0.0` written as `0.0`: equal values give
+    /// equal JSON and so equal content hashes (`mu: -0.0` reuses the
+    /// result of `mu: 0`).
+    pub fn normalized(mut self) -> JobParams {
+        // x + 0.0 is x for every x but -0.0, which becomes +0.0 (IEEE 754).
+        let zero = |x: &mut f64| *x += 0.0;
+        for x in [
+            &mut self.lx,
+            &mut self.hc,
+            &mut self.mu,
+            &mut self.shear_modulus,
+            &mut self.bulk_ratio,
+            &mut self.mesh_size,
+            &mut self.substrate_element,
+            &mut self.pillar_height,
+            &mut self.speed,
+            &mut self.adhesion_range,
+            &mut self.shear_strength,
+        ] {
+            zero(x);
+        }
+        for x in [&mut self.u_max, &mut self.adhesion_work]
+            .into_iter()
+            .flatten()
+        {
+            zero(x);
+        }
+        self
+    }
+
     /// The solver's parameters for this job with `threads` solver threads.
     pub fn to_spp(&self, threads: usize) -> SppParams {
         SppParams {
@@ -216,6 +246,24 @@ mod tests {
         assert!(errs[1]
             .to_string()
             .contains("hc = 5 is outside the allowed range (0, 4.8]"));
+    }
+
+    #[test]
+    fn negative_zero_is_written_as_zero() {
+        let p = JobParams {
+            mu: -0.0,
+            shear_strength: -0.0,
+            adhesion_work: Some(-0.0),
+            ..JobParams::default()
+        };
+        let zero = JobParams {
+            mu: 0.0,
+            shear_strength: 0.0,
+            adhesion_work: Some(0.0),
+            ..JobParams::default()
+        };
+        assert_ne!(p.to_json(), zero.to_json(), "serde keeps the sign");
+        assert_eq!(p.normalized().to_json(), zero.to_json());
     }
 
     #[test]

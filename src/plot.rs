@@ -26,8 +26,13 @@ const RIGHT: f64 = 20.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
 
+/// Text for SVG: markup characters escaped, and control characters (which
+/// XML 1.0 does not allow, escaped or not) shown as U+FFFD.
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
+    s.chars()
+        .map(|c| if c.is_control() { '\u{FFFD}' } else { c })
+        .collect::<String>()
+        .replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
@@ -212,5 +217,12 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
         assert!(svg.contains("a &lt; b") && svg.contains("&amp; l_x"));
         assert_eq!(svg.matches(" M").count() + svg.matches("\"M").count(), 2);
+    }
+
+    #[test]
+    fn control_characters_never_reach_the_svg() {
+        let svg = line_plot("nul\u{0} esc\u{1b}", "u", "F", &[]);
+        assert!(!svg.chars().any(|c| c.is_control() && c != '\n'), "{svg:?}");
+        assert!(svg.contains("nul\u{FFFD} esc\u{FFFD}"));
     }
 }

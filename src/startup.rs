@@ -1,9 +1,11 @@
 //! Building and running the service from one [`Settings`]: the data
 //! directory (locked: one server per directory), the database (WAL,
-//! migrations), the reaper (at start and periodically), the worker pool
-//! and the HTTP server, and the shutdown sequence.
+//! migrations), the reaper (at start and periodically), the worker pool,
+//! the discrepancy workflow runner and the HTTP server, and the shutdown
+//! sequence.
 
 use crate::config::Settings;
+use crate::discrepancy::{queue as workflows, runner};
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
 use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
@@ -47,14 +49,24 @@ pub async fn open_database(settings: &Settings) -> anyhow::Result<SqlitePool> {
     Ok(db)
 }
 
-/// Removes result files a killed process left half-written; never served.
+/// Removes result files a killed process left half-written (never served);
+/// one that cannot be removed (a read-only directory) is left, with a
+/// warning naming it.
 fn remove_partials(dir: &std::path::Path) -> anyhow::Result<usize> {
     let mut n = 0;
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
+    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+    for entry in entries {
+        let path = entry
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
         if path.extension().is_some_and(|e| e == "partial") {
-            std::fs::remove_file(&path)?;
-            n += 1;
+            match std::fs::remove_file(&path) {
+                Ok(()) => n += 1,
+                Err(e) => tracing::warn!(
+                    path = %path.display(),
+                    "cannot remove a partial result file of an earlier process: {e}"
+                ),
+            }
         }
     }
     Ok(n)
@@ -96,9 +108,23 @@ impl Application {
                 "orphaned job of an earlier process"
             );
         }
+        for w in workflows::recover(&db, &worker).await? {
+            tracing::warn!(
+                workflow = w.id,
+                attempts = w.attempts,
+                to = w.state,
+                "discrepancy workflow of an earlier process"
+            );
+        }
         let listener = TcpListener::bind(settings.bind)
             .await
             .with_context(|| format!("binding {}", settings.bind))?;
+        // The Host and Origin checks compare against the port bound (port 0
+        // picks one).
+        let settings = Settings {
+            bind: listener.local_addr()?,
+            ..settings
+        };
         Ok(Application {
             settings,
             listener,
@@ -145,18 +171,27 @@ impl Application {
                 abort_running: abort_rx,
             },
         ));
+        let state = AppState::new(db.clone(), settings.clone(), handle.clone());
+        let workflow_runner = tokio::spawn(runner::run_workflows(
+            db.clone(),
+            runner_settings(&settings, &worker),
+            state.workflows.clone(),
+            handle,
+            stop_rx.clone(),
+        ));
         let reaper = tokio::spawn(reap_periodically(
             queue.clone(),
             settings.clone(),
             worker,
             stop_rx,
         ));
-        let state = AppState::new(db.clone(), settings.clone(), handle);
         let app = http::router(state);
+        let limits = settings.limits.clone();
         let server = tokio::spawn(async move {
-            axum::serve(listener, app)
-                .with_graceful_shutdown(async move { worker::stopped(&mut http_rx).await })
-                .await
+            http::serve::serve(listener, app, &limits, async move {
+                worker::stopped(&mut http_rx).await
+            })
+            .await
         });
         shutdown.await;
         tracing::info!(
@@ -164,6 +199,7 @@ impl Application {
             settings.shutdown_grace
         );
         let _ = stop_tx.send(true);
+        let _ = workflow_runner.await;
         if tokio::time::timeout(settings.shutdown_grace, &mut pool)
             .await
             .is_err()
@@ -174,10 +210,24 @@ impl Application {
         }
         let _ = reaper.await;
         let _ = http_tx.send(true);
-        server.await?.context("HTTP server")?;
+        server.await.context("HTTP server")?;
         db.close().await;
         tracing::info!("stopped");
         Ok(())
+    }
+}
+
+fn runner_settings(settings: &Settings, worker: &str) -> runner::RunnerSettings {
+    runner::RunnerSettings {
+        slots: settings.limits.workflow_slots,
+        worker: worker.to_string(),
+        results_dir: settings.results_dir(),
+        reports_dir: settings.data_dir.join("discrepancy"),
+        poll_interval: Duration::from_millis(500),
+        limits: crate::discrepancy::request::RequestLimits {
+            max_files: settings.limits.max_workflow_files,
+            max_jobs: settings.max_jobs_per_sweep,
+        },
     }
 }
 

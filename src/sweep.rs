@@ -74,6 +74,26 @@ pub enum SpecError {
     TooMany { count: u64, max: usize },
     #[error("{} job parameter(s) are invalid", errors.len())]
     Invalid { errors: Vec<ParamError> },
+    #[error("the sweep name {reason}")]
+    BadName { reason: String },
+}
+
+/// Longest sweep name, in characters.
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// Why `name` cannot name a sweep: empty, too long, or holding a control
+/// character (names go into HDF5 attributes, where a NUL ends the string,
+/// and into SVG titles, where most control characters are not XML).
+pub fn name_problem(name: &str) -> Option<String> {
+    if name.trim().is_empty() {
+        Some("is empty".into())
+    } else if name.chars().count() > MAX_NAME_CHARS {
+        Some(format!("is longer than {MAX_NAME_CHARS} characters"))
+    } else {
+        name.chars()
+            .find(|c| c.is_control())
+            .map(|c| format!("holds the control character U+{:04X}", c as u32))
+    }
 }
 
 /// Errors reported per request at most; the rest are dropped.
@@ -170,6 +190,9 @@ impl SweepSpec {
 
     /// The sweep's jobs, in order; every field of every job checked.
     pub fn expand(&self, max_jobs: usize) -> Result<Vec<JobParams>, SpecError> {
+        if let Some(reason) = name_problem(&self.name) {
+            return Err(SpecError::BadName { reason });
+        }
         let known = known_fields();
         self.check_shape(&known)?;
         let count = self.count();
@@ -236,7 +259,7 @@ fn parse_job(
     index: usize,
 ) -> Result<JobParams, Vec<ParamError>> {
     let params = match serde_json::from_value::<JobParams>(Value::Object(job.clone())) {
-        Ok(p) => p,
+        Ok(p) => p.normalized(),
         Err(_) => {
             let bad = job.iter().filter(|(k, v)| {
                 let mut one = known.clone();
@@ -351,6 +374,37 @@ mod tests {
             e(json!({"name": "t", "grid": {"hc": [1, 2, 3, 4], "lx": [1, 0.5, 0.25]}})),
             SpecError::TooMany { count: 12, max: 10 }
         ));
+        for bad in [
+            "",
+            "  ",
+            "a\u{0}b",
+            "tab\there",
+            "esc\u{1b}[31m",
+            "del\u{7f}",
+        ] {
+            assert!(
+                matches!(e(json!({"name": bad})), SpecError::BadName { .. }),
+                "{bad:?}"
+            );
+        }
+        assert!(matches!(
+            e(json!({"name": "x".repeat(201)})),
+            SpecError::BadName { .. }
+        ));
+        assert!(spec(json!({"name": "Ünïcode ok, <&> too"}))
+            .expand(1)
+            .is_ok());
+    }
+
+    #[test]
+    fn negative_zero_jobs_are_the_jobs_of_zero() {
+        let a = spec(json!({"name": "t", "base": {"mu": -0.0}}))
+            .expand(1)
+            .unwrap();
+        let b = spec(json!({"name": "t", "base": {"mu": 0}}))
+            .expand(1)
+            .unwrap();
+        assert_eq!(content_hash(&a[0]), content_hash(&b[0]));
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! `spp serve`: the sweep service (HTTP API, SQLite queue, local worker
 //! pool) on its embedded defaults; SIGTERM or ctrl-c stops it cleanly.
 
-use crate::config::Settings;
+use crate::config::{ServiceLimits, Settings};
 use crate::startup::Application;
 use clap::Args;
 use std::net::SocketAddr;
@@ -30,6 +30,26 @@ pub struct ServeArgs {
     /// Most jobs in one sweep.
     #[arg(long, default_value_t = 1000)]
     pub max_jobs: usize,
+    /// A host name the server answers to besides its bound address and
+    /// localhost (repeatable; `name` or `name:port`), e.g. behind a proxy.
+    #[arg(long = "allow-host", value_name = "NAME")]
+    pub allow_hosts: Vec<String>,
+    /// Connections served at once (capped by the open-file limit).
+    #[arg(long, default_value_t = 512)]
+    pub max_connections: usize,
+    /// Seconds a request's head may take, and an idle connection may wait
+    /// for its next request.
+    #[arg(long, default_value_t = 10.0)]
+    pub header_timeout: f64,
+    /// Seconds a request body may take to arrive.
+    #[arg(long, default_value_t = 30.0)]
+    pub upload_timeout: f64,
+    /// Input decks, sweep files and sweep plots built at once (more: 503).
+    #[arg(long, default_value_t = 2)]
+    pub heavy_downloads: usize,
+    /// Discrepancy workflows run at once (more wait in their queue).
+    #[arg(long, default_value_t = 2)]
+    pub workflows: usize,
 }
 
 impl ServeArgs {
@@ -38,12 +58,33 @@ impl ServeArgs {
             data_dir: self.data_dir.clone(),
             bind: self.bind,
             cores: self.cores,
-            shutdown_grace: Duration::from_secs_f64(self.shutdown_grace.max(0.0)),
-            lease_timeout: Duration::from_secs_f64(self.lease_timeout.max(1.0)),
+            shutdown_grace: seconds(self.shutdown_grace, 0.0),
+            lease_timeout: seconds(self.lease_timeout, 1.0),
             max_jobs_per_sweep: self.max_jobs,
+            limits: ServiceLimits {
+                allowed_hosts: self.allow_hosts.clone(),
+                max_connections: self.max_connections.max(1),
+                header_read_timeout: seconds(self.header_timeout, 0.1),
+                upload_timeout: seconds(self.upload_timeout, 0.1),
+                heavy_downloads: self.heavy_downloads,
+                workflow_slots: self.workflows,
+                ..ServiceLimits::default()
+            },
             ..Settings::default()
         }
     }
+}
+
+fn seconds(s: f64, min: f64) -> Duration {
+    Duration::from_secs_f64(if s.is_finite() { s.max(min) } else { min })
+}
+
+/// Threads of tokio's blocking pool: the solves (`cores`), the heavy
+/// downloads, and a reserve for the short blocking calls (file reads,
+/// HDF5 reads) so that neither can take the other's threads. Long waits
+/// (discrepancy workflows) have threads of their own.
+fn blocking_threads(s: &Settings) -> usize {
+    s.cores + s.limits.heavy_downloads + 16
 }
 
 async fn signal() {
@@ -68,6 +109,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let settings = args.settings();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
+        .max_blocking_threads(blocking_threads(&settings))
         .enable_all()
         .build()?;
     runtime.block_on(async move {

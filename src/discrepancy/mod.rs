@@ -5,13 +5,18 @@
 //! for step c), [`report`] the output,
 //! [`model`] the trait behind which the simulations run and [`service`]
 //! its implementation on the service's queue and pool; [`synth`] writes
-//! measured-like files from simulations.
+//! measured-like files from simulations. Over HTTP a workflow is a durable
+//! job: [`request`] checks what is posted, [`queue`] stores it in the
+//! `workflows` table, [`runner`] runs it.
 
 mod candidates;
 mod locate;
 pub mod model;
 pub mod observed;
+pub mod queue;
 pub mod report;
+pub mod request;
+pub mod runner;
 pub mod service;
 pub mod surface;
 pub mod synth;

@@ -7,7 +7,10 @@
 //! [`QueueModel`] only submits and waits, so it works beside a running
 //! `spp serve` (the HTTP route) as well as with the in-process pool of
 //! [`LocalService`] (`spp discrepancy`, `spp synth`). Its methods block:
-//! call them from a blocking thread, never on the async runtime.
+//! call them from a thread of their own, never on the async runtime.
+//! Each job runs at the measured run's driving speed (the file's `speed`
+//! header); the pillars have the model's radius, which the files must
+//! match (see [`super::request`]).
 
 use super::model::{ForceModel, Request, SimCurve};
 use crate::config::Settings;
@@ -21,6 +24,7 @@ use anyhow::Context;
 use sha2::{Digest, Sha256};
 use sqlx::SqlitePool;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
@@ -28,6 +32,41 @@ use tokio::sync::watch;
 
 /// Progress callback: (fraction of the workflow done, what it is doing).
 pub type ProgressFn = Box<dyn FnMut(f64, &str) + Send>;
+
+/// A batch was not submitted or not waited for because the service is
+/// stopping (the model's `interrupt` flag).
+#[derive(Clone, Copy, Debug, thiserror::Error)]
+#[error("stopped: the service is shutting down")]
+pub struct Interrupted;
+
+/// The job of one simulation of configuration `config` at model point
+/// `point` to driver travel `u_max` (mm), on `mesh` (pillar element size,
+/// largest substrate element; mm), finishing at the snap's onset.
+pub fn job_params(
+    config: &crate::measured::Configuration,
+    point: &super::ModelPoint,
+    u_max: f64,
+    mesh: (f64, f64),
+) -> JobParams {
+    JobParams {
+        lx: config.lx,
+        hc: config.hc,
+        pillar_height: config.pillar_height,
+        speed: config.speed,
+        mu: point.mu,
+        shear_modulus: point.shear_modulus,
+        mesh_size: mesh.0,
+        substrate_element: mesh.1,
+        u_max: Some(u_max),
+        adhesion_work: (point.adhesion_work > 0.0).then_some(point.adhesion_work),
+        adhesion_range: point.adhesion_range,
+        shear_strength: point.shear_strength,
+        tip_contact: point.tip_contact,
+        stop_at_snap: true,
+        ..JobParams::default()
+    }
+    .normalized()
+}
 
 /// Runs requests as sweeps through the queue and pool.
 pub struct QueueModel {
@@ -49,6 +88,9 @@ pub struct QueueModel {
     pub wait_seconds: f64,
     /// Print the batch's counts on stderr every 10 s.
     pub verbose: bool,
+    /// Set when the service stops: submitting and waiting then fail with
+    /// [`Interrupted`].
+    pub interrupt: Option<Arc<AtomicBool>>,
     batches: usize,
 }
 
@@ -73,29 +115,27 @@ impl QueueModel {
             reused: 0,
             wait_seconds: 0.0,
             verbose: false,
+            interrupt: None,
             batches: 0,
+        }
+    }
+
+    fn check_interrupt(&self) -> anyhow::Result<()> {
+        match &self.interrupt {
+            Some(flag) if flag.load(Ordering::Relaxed) => Err(Interrupted.into()),
+            _ => Ok(()),
         }
     }
 
     /// The job of one request: its configuration and model point on this
     /// model's mesh, to its travel, finishing at the snap's onset.
     pub fn job(&self, r: &Request) -> JobParams {
-        JobParams {
-            lx: r.config.lx,
-            hc: r.config.hc,
-            pillar_height: r.config.pillar_height,
-            mu: r.point.mu,
-            shear_modulus: r.point.shear_modulus,
-            mesh_size: self.mesh_size,
-            substrate_element: self.substrate_element,
-            u_max: Some(r.u_max),
-            adhesion_work: (r.point.adhesion_work > 0.0).then_some(r.point.adhesion_work),
-            adhesion_range: r.point.adhesion_range,
-            shear_strength: r.point.shear_strength,
-            tip_contact: r.point.tip_contact,
-            stop_at_snap: true,
-            ..JobParams::default()
-        }
+        job_params(
+            &r.config,
+            &r.point,
+            r.u_max,
+            (self.mesh_size, self.substrate_element),
+        )
     }
 }
 
@@ -105,6 +145,7 @@ impl QueueModel {
         if requests.is_empty() {
             return Ok(None);
         }
+        self.check_interrupt()?;
         let jobs: Vec<JobParams> = requests.iter().map(|r| self.job(r)).collect();
         for j in &jobs {
             if let Err(errors) = j.validate() {
@@ -140,6 +181,7 @@ impl QueueModel {
         let t = Instant::now();
         let mut last_print = Instant::now();
         let rows = loop {
+            self.check_interrupt()?;
             let rows = self
                 .runtime
                 .block_on(store::sweep_jobs(&self.db, sweep_id))?;

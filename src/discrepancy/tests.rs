@@ -184,3 +184,44 @@ fn common_misfits_count_the_same_points() {
     assert!(fa.n > fb.n);
     assert!((ma.sse - mb.sse).abs() <= 1e-12 * ma.sse.max(1e-30));
 }
+
+// The bound `POST /v1/discrepancy` checks against the sweep limit holds
+// on the runs that cost the most: a named effect completed on all its
+// values (hidden adhesion) and tip contact at l_z = 1, where every
+// candidate is simulated.
+#[test]
+fn a_workflow_runs_at_most_the_bound_of_simulations() {
+    let bound = super::request::max_jobs_per_configuration(&Settings::default());
+    for (hidden, configurations) in [
+        (
+            ModelPoint::baseline(0.4, 0.7).with(Effect::Adhesion, 1.0),
+            paper_configurations(),
+        ),
+        (
+            ModelPoint::baseline(0.4, 0.65).with(Effect::TipSubstrateContact, 1.0),
+            vec![(1.0, 4.8), (0.75, 4.8)],
+        ),
+    ] {
+        let n = configurations.len();
+        let spec = SynthSpec {
+            configurations,
+            point: hidden,
+            u_max: 5.0,
+            noise: 0.02,
+            seed: 12,
+            origin_range: (0.5, 2.0),
+            sample_step: 0.01,
+            pillar_height: 4.8,
+        };
+        let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
+        let obs: Vec<_> = runs.iter().map(|r| observe(r, 0.2, 0.6).unwrap()).collect();
+        let (mut cal, mut conf) = (Surrogate { calls: 0 }, Surrogate { calls: 0 });
+        run(&obs, &Settings::default(), &mut cal, &mut conf).unwrap();
+        let used = cal.calls + conf.calls;
+        eprintln!(
+            "{n} configurations: {used} simulations, bound {}",
+            n * bound
+        );
+        assert!(used <= n * bound, "{used} > {n} x {bound}");
+    }
+}

@@ -19,6 +19,9 @@ pub struct ApiError {
     pub field: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub errors: Option<Vec<ParamError>>,
+    /// Seconds for a `Retry-After` header (503: busy).
+    #[serde(skip)]
+    pub retry_after: Option<u32>,
 }
 
 impl ApiError {
@@ -29,6 +32,7 @@ impl ApiError {
             message: message.into(),
             field: None,
             errors: None,
+            retry_after: None,
         }
     }
 
@@ -58,13 +62,22 @@ impl ApiError {
         Self::new(StatusCode::UNPROCESSABLE_ENTITY, code, message)
     }
 
+    /// A failure of the server's own: the detail (which may name files of
+    /// the data directory) goes to the log, not to the client.
     pub fn internal(e: impl std::fmt::Display) -> Self {
         tracing::error!("internal error: {e}");
         Self::new(
             StatusCode::INTERNAL_SERVER_ERROR,
             "internal",
-            format!("the server failed to handle the request: {e}"),
+            "the server failed to handle the request; its log has the details",
         )
+    }
+
+    /// 503 with `Retry-After: seconds`.
+    pub fn busy(code: &'static str, message: impl Into<String>, seconds: u32) -> Self {
+        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, code, message);
+        e.retry_after = Some(seconds);
+        e
     }
 
     pub fn with_field(mut self, field: impl Into<String>) -> Self {
@@ -75,8 +88,29 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        (self.status, Json(&self)).into_response()
+        let mut r = (self.status, Json(&self)).into_response();
+        if let Some(s) = self.retry_after {
+            r.headers_mut()
+                .insert(axum::http::header::RETRY_AFTER, s.into());
+        }
+        r
     }
+}
+
+/// `text` with every occurrence of the data directory `dir` (as given and
+/// as its absolute path) written `<data-dir>`: messages the API shows
+/// (a job's or workflow's error) never name the server's files.
+pub fn redact_dir(text: &str, dir: &std::path::Path) -> String {
+    let mut out = text.to_string();
+    let mut forms = vec![dir.display().to_string()];
+    if let Ok(abs) = std::fs::canonicalize(dir) {
+        forms.push(abs.display().to_string());
+    }
+    forms.sort_by_key(|f| std::cmp::Reverse(f.len()));
+    for f in forms.iter().filter(|f| !f.is_empty() && f.as_str() != ".") {
+        out = out.replace(f.as_str(), "<data-dir>");
+    }
+    out
 }
 
 impl From<sqlx::Error> for ApiError {
@@ -107,6 +141,9 @@ impl From<SpecError> for ApiError {
                 ApiError::unprocessable("empty_list", message).with_field(field)
             }
             SpecError::ZipLengths { .. } => ApiError::unprocessable("zip_length_mismatch", message),
+            SpecError::BadName { .. } => {
+                ApiError::unprocessable("invalid_name", message).with_field("name")
+            }
             SpecError::Overlap { field, .. } => {
                 ApiError::unprocessable("overlapping_field", message).with_field(field)
             }

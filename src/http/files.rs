@@ -1,23 +1,43 @@
 //! Result downloads: a job's HDF5 file (streamed from the finished file,
-//! never the `.partial` one), its history as CSV, SVG plots, and the
-//! sweep's HDF5 file (`spp-sweep/1`, built on request from the jobs'
-//! histories). A job without a result yet answers 409 with its state.
+//! never the `.partial` one; `ETag`, and 304 for a matching
+//! `If-None-Match`, weak or in a list), its history as CSV (streamed),
+//! SVG plots, and the sweep's HDF5 file (`spp-sweep/1`, built on request
+//! from the jobs' histories one at a time into a scratch file, then
+//! streamed). A job without a result yet answers 409 with its state. The
+//! sweep file and the sweep plot are heavy downloads (`super::limits`).
 
 use super::jobs::find;
 use super::{parse_id, ApiError, AppState};
 use crate::plot::{line_plot, Series, PALETTE};
 use crate::queue::state::JobState;
 use crate::queue::store::{self, JobRow};
-use crate::results::bundle::{write_sweep_bundle, BundleJob};
+use crate::results::bundle::{BundleJob, SweepBundle};
 use crate::results::reader::{read_history, History};
-use axum::body::Body;
+use axum::body::{Body, Bytes};
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
+use futures_util::StreamExt;
 use serde_json::Value;
 use std::fmt::Write;
 use std::path::PathBuf;
 use tokio_util::io::ReaderStream;
+
+/// History rows per streamed CSV chunk.
+const CSV_ROWS_PER_CHUNK: usize = 512;
+
+/// Whether `If-None-Match` (entity tags, comma-separated, or `*`) matches
+/// `etag` by the weak comparison GET uses (RFC 9110 13.1.2: `W/"x"`
+/// matches `"x"`).
+pub fn none_match(headers: &HeaderMap, etag: &str) -> bool {
+    headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(str::trim)
+        .any(|t| t == "*" || t.strip_prefix("W/").unwrap_or(t) == etag)
+}
 
 /// The finished result file of `job`, or why there is none.
 fn result_path(state: &AppState, job: &JobRow) -> Result<PathBuf, ApiError> {
@@ -76,10 +96,7 @@ pub async fn job_result(
         "\"{}-{source}\"",
         &job.content_hash[..16.min(job.content_hash.len())]
     );
-    if headers
-        .get(header::IF_NONE_MATCH)
-        .is_some_and(|v| v.as_bytes() == etag.as_bytes())
-    {
+    if none_match(&headers, &etag) {
         return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, etag)]).into_response());
     }
     // An open file keeps its content even if a rerun replaces the name.
@@ -107,23 +124,44 @@ fn csv_value(v: f64) -> String {
     }
 }
 
+/// The header line and the rows `rows` of the history as CSV.
+fn csv_rows(h: &History, rows: std::ops::Range<usize>, header: bool) -> String {
+    let mut out = String::new();
+    if header {
+        let names: Vec<String> = h
+            .columns
+            .iter()
+            .map(|c| format!("{} ({})", c.name, c.units))
+            .collect();
+        let _ = writeln!(out, "{}", names.join(","));
+    }
+    for i in rows {
+        let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
+        let _ = writeln!(out, "{}", row.join(","));
+    }
+    out
+}
+
 pub async fn job_history(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = find(&state, &id).await?;
     let h = history(result_path(&state, &job)?).await?;
-    let mut out = String::new();
-    let names: Vec<String> = h
-        .columns
-        .iter()
-        .map(|c| format!("{} ({})", c.name, c.units))
-        .collect();
-    let _ = writeln!(out, "{}", names.join(","));
-    for i in 0..h.n_increments() {
-        let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
-        let _ = writeln!(out, "{}", row.join(","));
-    }
+    let n = h.n_increments();
+    // Streamed a chunk of rows at a time: the text is several times the
+    // size of the history.
+    let chunks = futures_util::stream::unfold(0, move |start| {
+        let out = (start == 0 || start < n).then(|| {
+            let end = (start + CSV_ROWS_PER_CHUNK).min(n);
+            let text = csv_rows(&h, start..end, start == 0);
+            (
+                Ok::<_, std::convert::Infallible>(Bytes::from(text)),
+                end.max(1),
+            )
+        });
+        std::future::ready(out)
+    });
     let headers = [
         (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
         (
@@ -131,7 +169,7 @@ pub async fn job_history(
             format!("attachment; filename=\"spp-job-{}-history.csv\"", job.id),
         ),
     ];
-    Ok((headers, out).into_response())
+    Ok((headers, Body::from_stream(chunks)).into_response())
 }
 
 fn svg(body: String) -> Response {
@@ -240,6 +278,7 @@ pub async fn sweep_plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
+    let _permit = state.heavy.acquire("the sweep plot")?;
     let (sweep, done) = finished_jobs(&state, &id).await?;
     let mut histories = Vec::with_capacity(done.len());
     for (_, path) in &done {
@@ -268,10 +307,30 @@ pub async fn sweep_plot(
     )))
 }
 
+/// Writes the sweep file of `done` to `path`, one job's history at a time.
+fn build_bundle(
+    path: &std::path::Path,
+    sweep_id: i64,
+    name: &str,
+    done: &[(JobRow, PathBuf)],
+) -> anyhow::Result<()> {
+    let mut bundle = SweepBundle::create(path, sweep_id, name)?;
+    for (job, file) in done {
+        let history = read_history(file)?;
+        bundle.add(&BundleJob {
+            job_id: job.id,
+            params_json: &job.params,
+            history: &history,
+        })?;
+    }
+    Ok(bundle.finish()?)
+}
+
 pub async fn sweep_results(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
+    let permit = state.heavy.acquire("the sweep file")?;
     let (sweep, done) = finished_jobs(&state, &id).await?;
     let tmp = state.settings.tmp_dir().join(format!(
         "sweep-{}-{}.h5",
@@ -280,37 +339,67 @@ pub async fn sweep_results(
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos())
     ));
-    let name = sweep.name.clone();
-    let bytes = tokio::task::spawn_blocking(move || -> anyhow::Result<Vec<u8>> {
-        let histories = done
-            .iter()
-            .map(|(_, p)| read_history(p))
-            .collect::<Result<Vec<_>, _>>()?;
-        let jobs: Vec<BundleJob<'_>> = done
-            .iter()
-            .zip(&histories)
-            .map(|((j, _), h)| BundleJob {
-                job_id: j.id,
-                params_json: &j.params,
-                history: h,
-            })
-            .collect();
-        let written = write_sweep_bundle(&tmp, sweep.id, &name, &jobs);
-        let bytes = written
-            .map_err(anyhow::Error::from)
-            .and_then(|()| Ok(std::fs::read(&tmp)?));
+    let (id, name) = (sweep.id, sweep.name.clone());
+    let file = tokio::task::spawn_blocking(move || -> anyhow::Result<std::fs::File> {
+        let built =
+            build_bundle(&tmp, id, &name, &done).and_then(|()| Ok(std::fs::File::open(&tmp)?));
+        // Open, the file keeps its content after its name is gone.
         let _ = std::fs::remove_file(&tmp);
-        bytes
+        built
     })
     .await
     .map_err(ApiError::internal)?
     .map_err(|e| ApiError::internal(format!("{e:#}")))?;
+    let file = tokio::fs::File::from_std(file);
+    let len = file.metadata().await.map_err(ApiError::internal)?.len();
+    let chunks = ReaderStream::new(file).map(move |chunk| {
+        let _held = &permit;
+        chunk
+    });
     let headers = [
         (header::CONTENT_TYPE, "application/x-hdf5".to_string()),
         (
             header::CONTENT_DISPOSITION,
             format!("attachment; filename=\"spp-sweep-{}.h5\"", sweep.id),
         ),
+        (header::CONTENT_LENGTH, len.to_string()),
     ];
-    Ok((headers, bytes).into_response())
+    Ok((headers, Body::from_stream(chunks)).into_response())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn if_none_match_takes_weak_tags_lists_and_star() {
+        let etag = "\"abc-1\"";
+        let with = |v: &str| {
+            let mut h = HeaderMap::new();
+            h.insert(header::IF_NONE_MATCH, v.parse().unwrap());
+            none_match(&h, etag)
+        };
+        assert!(with("\"abc-1\""));
+        assert!(with("W/\"abc-1\""));
+        assert!(with("\"x\", W/\"abc-1\""));
+        assert!(with("*"));
+        assert!(!with("\"abc-2\""));
+        assert!(!with("abc-1"));
+        assert!(!none_match(&HeaderMap::new(), etag));
+    }
+
+    #[test]
+    fn csv_chunks_are_rows_of_the_history() {
+        use crate::results::reader::HistoryColumn;
+        let col = |name: &str, v: Vec<f64>| HistoryColumn {
+            name: name.into(),
+            units: "mm".into(),
+            values: v,
+        };
+        let h = History {
+            columns: vec![col("u", vec![0.0, 0.5]), col("f", vec![1.0, f64::NAN])],
+        };
+        assert_eq!(csv_rows(&h, 0..1, true), "u (mm),f (mm)\n0e0,1e0\n");
+        assert_eq!(csv_rows(&h, 1..2, false), "5e-1,NaN\n");
+    }
 }

@@ -19,5 +19,8 @@ pub async fn show(
     Path(id): Path<String>,
 ) -> Result<Json<JobView>, ApiError> {
     let job = find(&state, &id).await?;
-    Ok(Json(job_view(&job, now_secs())))
+    Ok(Json(super::sweeps::redacted(
+        job_view(&job, now_secs()),
+        &state,
+    )))
 }

@@ -1,24 +1,32 @@
 //! The JSON API (`/v1/...`, `/metrics`), one file per resource; every
 //! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
 //! The OpenAPI document `openapi.json` describes every route below.
+//! [`guard`] checks every request (Host, Origin, Content-Type, body) and
+//! gives every error answer a JSON body; [`serve`] is the server with its
+//! connection limits and timeouts.
 
 mod discrepancy;
 mod error;
 mod files;
+pub mod guard;
 mod health;
 mod jobs;
+mod json;
+pub mod limits;
 mod metrics;
 mod model;
+pub mod serve;
 mod sweeps;
 mod views;
 
-pub use error::ApiError;
+pub use error::{redact_dir, ApiError};
 
 use crate::config::Settings;
+use crate::discrepancy::runner::WorkflowHandle;
 use crate::worker::PoolHandle;
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
-use axum::Router;
+use axum::{middleware, Router};
 use sqlx::SqlitePool;
 use std::sync::Arc;
 
@@ -28,14 +36,17 @@ pub struct AppState {
     pub db: SqlitePool,
     pub settings: Arc<Settings>,
     pub pool: Arc<PoolHandle>,
-    /// Discrepancy workflow jobs (in memory; see `discrepancy.rs`).
-    pub workflows: discrepancy::WorkflowRegistry,
+    /// Wakes the discrepancy workflow runner.
+    pub workflows: Arc<WorkflowHandle>,
+    /// Permits of downloads built on request.
+    pub heavy: limits::HeavyDownloads,
 }
 
 impl AppState {
     pub fn new(db: SqlitePool, settings: Settings, pool: Arc<PoolHandle>) -> Self {
         AppState {
             db,
+            heavy: limits::HeavyDownloads::new(settings.limits.heavy_downloads),
             settings: Arc::new(settings),
             pool,
             workflows: Default::default(),
@@ -71,6 +82,7 @@ pub const ROUTES: [(&str, &str); 19] = [
 
 pub fn router(state: AppState) -> Router {
     let limit = state.settings.max_body_bytes;
+    let guard = guard::Guard::new(state.settings.bind, &state.settings.limits, limit);
     Router::new()
         .route("/v1/health", get(health::health))
         .route("/metrics", get(metrics::metrics))
@@ -102,16 +114,52 @@ pub fn router(state: AppState) -> Router {
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })
+        .method_not_allowed_fallback(|| async {
+            ApiError::new(
+                axum::http::StatusCode::METHOD_NOT_ALLOWED,
+                "method_not_allowed",
+                "this route does not take this method; see /v1/openapi.json",
+            )
+        })
         .layer(DefaultBodyLimit::max(limit))
+        .layer(middleware::from_fn_with_state(guard, guard::check))
+        .layer(middleware::map_response(guard::json_errors))
         .with_state(state)
 }
 
-/// Parses an `{id}` path segment; anything but an integer names no resource.
+/// Parses an `{id}` path segment: digits only, no sign, no leading zero
+/// (`+1` and `01` are not names of job 1); anything else names nothing.
 pub(crate) fn parse_id(kind: &str, raw: &str) -> Result<i64, ApiError> {
-    raw.parse().map_err(|_| {
-        ApiError::not_found(
-            "not_found",
-            format!("there is no {kind} {raw:?}: {kind} ids are integers"),
-        )
-    })
+    let canonical = !raw.is_empty()
+        && raw.bytes().all(|b| b.is_ascii_digit())
+        && (raw == "0" || !raw.starts_with('0'));
+    canonical
+        .then(|| raw.parse().ok())
+        .flatten()
+        .ok_or_else(|| {
+            ApiError::not_found(
+                "not_found",
+                format!("there is no {kind} {raw:?}: {kind} ids are positive integers"),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ids_are_canonical_integers() {
+        assert_eq!(super::parse_id("job", "12").unwrap(), 12);
+        for bad in [
+            "+1",
+            "01",
+            "-1",
+            "1.0",
+            "",
+            " 1",
+            "1e3",
+            "99999999999999999999",
+        ] {
+            assert!(super::parse_id("job", bad).is_err(), "{bad:?}");
+        }
+    }
 }

@@ -2,11 +2,17 @@
 //! (`src/peer/inp.rs`), for a job in any state: the deck needs only the
 //! stored parameters. Query `element` (C3D8I, C3D8, C3D8R), `procedure`
 //! (static, dynamic), `field_output` (true, false) as `spp export-inp`.
+//! A heavy download (`super::limits`): the mesh is built on a blocking
+//! thread, then the deck is written from it straight into the streamed
+//! body (an s = 0.1 mm deck is hundreds of MB; it is never held whole).
 
 use super::jobs::find;
+use super::limits::streamed;
 use super::{ApiError, AppState};
 use crate::params::JobParams;
-use crate::peer::inp::{job_deck, DeckOptions, ElementType, ExportError, Procedure};
+use crate::peer::inp::{
+    job_model as deck_model, write_job_deck, DeckOptions, ElementType, ExportError, Procedure,
+};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
 use axum::http::header;
@@ -35,8 +41,26 @@ pub async fn job_model(
         procedure: q.procedure.unwrap_or(defaults.procedure),
         field_output: q.field_output.unwrap_or(defaults.field_output),
     };
-    // Meshing is CPU work: off the async runtime.
-    let deck = tokio::task::spawn_blocking(move || job_deck(&params, &options))
+    let permit = state.heavy.acquire("the input deck")?;
+    let (body, mut out) = streamed(state.settings.limits.download_stall, permit);
+    let (meshed_tx, meshed) = tokio::sync::oneshot::channel();
+    // Meshing and writing are CPU work: off the async runtime. The answer
+    // starts once the mesh exists, so a job that cannot be meshed still
+    // gets an error status.
+    tokio::task::spawn_blocking(move || match deck_model(&params) {
+        Err(e) => {
+            let _ = meshed_tx.send(Err(e));
+        }
+        Ok((mesh, spp)) => {
+            let _ = meshed_tx.send(Ok(()));
+            if write_job_deck(&mut out, &params, &mesh, &spp, &options).is_ok() {
+                out.finish();
+            } else {
+                out.abort("the deck's reader went away");
+            }
+        }
+    });
+    meshed
         .await
         .map_err(ApiError::internal)?
         .map_err(|e| match e {
@@ -55,5 +79,5 @@ pub async fn job_model(
             format!("attachment; filename=\"spp-job-{}.inp\"", job.id),
         ),
     ];
-    Ok((headers, deck).into_response())
+    Ok((headers, body).into_response())
 }

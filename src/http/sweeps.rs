@@ -3,7 +3,7 @@
 //! jobs, cancel.
 
 use super::views::{job_view, now_secs, sweep_view, JobView, SweepView};
-use super::{parse_id, ApiError, AppState};
+use super::{json, parse_id, redact_dir, ApiError, AppState};
 use crate::queue::store::{self, NewSweep};
 use crate::sweep::SweepSpec;
 use axum::body::Bytes;
@@ -48,7 +48,7 @@ pub async fn create(
             }
         },
     };
-    let spec: SweepSpec = serde_json::from_slice(&body).map_err(|e| {
+    let spec: SweepSpec = json::typed(json::object(&body, "sweep spec")?).map_err(|e| {
         let message = e.to_string();
         let field = unknown_field(&message);
         let err = ApiError::unprocessable(
@@ -177,7 +177,17 @@ pub async fn jobs(
         .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
     let now = now_secs();
     let jobs = store::sweep_jobs(&state.db, id).await?;
-    Ok(Json(jobs.iter().map(|j| job_view(j, now)).collect()))
+    Ok(Json(
+        jobs.iter()
+            .map(|j| redacted(job_view(j, now), &state))
+            .collect(),
+    ))
+}
+
+/// The view with the data directory's path out of the job's error.
+pub(super) fn redacted(mut v: JobView, state: &AppState) -> JobView {
+    v.error = v.error.map(|e| redact_dir(&e, &state.settings.data_dir));
+    v
 }
 
 #[derive(Serialize)]
@@ -187,10 +197,24 @@ pub struct Cancelled {
     pub cancelled: u64,
 }
 
+/// `POST /v1/sweeps/{id}/cancel` takes an empty body or `{}` (as JSON:
+/// the guard refuses other content types, so a web page cannot cancel).
 pub async fn cancel(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    body: Result<Bytes, BytesRejection>,
 ) -> Result<Json<Cancelled>, ApiError> {
+    let body = body.map_err(|r| ApiError::body_rejection(r, state.settings.max_body_bytes))?;
+    if !body.iter().all(u8::is_ascii_whitespace) {
+        let fields = json::object(&body, "cancel request")?;
+        if let Some(k) = fields.keys().next() {
+            return Err(ApiError::unprocessable(
+                "unknown_field",
+                format!("the cancel request takes no fields, got `{k}`"),
+            )
+            .with_field(k.clone()));
+        }
+    }
     let id = parse_id("sweep", &id)?;
     let n = store::cancel_sweep(&state.db, id)
         .await?

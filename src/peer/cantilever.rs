@@ -154,10 +154,10 @@ impl Cantilever {
             "spp locking check: clamped cylinder R = {RADIUS}, L = {LENGTH} mm, tip shear {:.6e} N",
             self.force
         );
-        write_mesh(&mut o, &self.mesh, element);
-        write_node_set(&mut o, "BASE", &self.mesh.node_sets["base"]);
+        let _ = write_mesh(&mut o, &self.mesh, element);
+        let _ = write_node_set(&mut o, "BASE", &self.mesh.node_sets["base"]);
         let tip: Vec<usize> = self.tip_weights.iter().map(|&(n, _)| n).collect();
-        write_node_set(&mut o, "TIP", &tip);
+        let _ = write_node_set(&mut o, "TIP", &tip);
         let _ = writeln!(o, "*MATERIAL, NAME=PDMS");
         let _ = writeln!(o, "*HYPERELASTIC, NEO HOOKE");
         let _ = writeln!(o, "{c10:.9e}, {d1:.9e}");

@@ -133,9 +133,9 @@ pub enum ExportError {
     NotExportable { feature: &'static str },
 }
 
-/// The deck of one job: validates the parameters, builds the job's mesh and
-/// writes it with the job's material, contact, loading and `options`.
-pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, ExportError> {
+/// The job's mesh and solver parameters for its deck: validates the
+/// parameters and refuses what has no standard keyword.
+pub fn job_model(params: &JobParams) -> Result<(Mesh, SppParams), ExportError> {
     if let Err(errors) = params.validate() {
         let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
         return Err(ExportError::Params(text.join("; ")));
@@ -152,11 +152,22 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
     }
     let spp = params.to_spp(1);
     let mesh = spp_mesh(&spp.geometry)?;
+    Ok((mesh, spp))
+}
+
+/// Writes the deck of `params` on `mesh` (from [`job_model`]) to `out`,
+/// as it goes: a streamed download holds only what `out` buffers.
+pub fn write_job_deck<W: Write>(
+    out: &mut W,
+    params: &JobParams,
+    mesh: &Mesh,
+    spp: &SppParams,
+    options: &DeckOptions,
+) -> std::fmt::Result {
     let heading = format!(
         "spp job lx={} hc={} mu={} mesh_size={}",
         params.lx, params.hc, params.mu, params.mesh_size
     );
-    let mut text = deck(&mesh, &spp, options, &heading);
     // The job's parameters as comment lines after the heading (input lines
     // stay far below the manuals' 256 characters).
     let json = params.to_json();
@@ -166,29 +177,36 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
         .collect();
     let mut comment = String::new();
     for chunk in fields.chunks(4) {
-        let _ = writeln!(comment, "** params: {}", chunk.join(", "));
+        writeln!(comment, "** params: {}", chunk.join(", "))?;
     }
-    let at = text
-        .find("** Written by")
-        .expect("deck has its comment lines");
-    text.insert_str(at, &comment);
+    write_deck(out, mesh, spp, options, &heading, &comment)
+}
+
+/// The deck of one job: validates the parameters, builds the job's mesh and
+/// writes it with the job's material, contact, loading and `options`.
+pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, ExportError> {
+    let (mesh, spp) = job_model(params)?;
+    let mut text = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+    write_job_deck(&mut text, params, &mesh, &spp, options).expect("writing to a String");
     Ok(text)
 }
 
 /// Writes `ids` (0-based) as 1-based data lines of at most 8 entries.
-fn id_lines(out: &mut String, ids: impl IntoIterator<Item = usize>) {
+fn id_lines<W: Write>(out: &mut W, ids: impl IntoIterator<Item = usize>) -> std::fmt::Result {
     let ids: Vec<usize> = ids.into_iter().collect();
     for chunk in ids.chunks(8) {
         let line: Vec<String> = chunk.iter().map(|i| (i + 1).to_string()).collect();
-        let _ = writeln!(out, "{}", line.join(", "));
+        writeln!(out, "{}", line.join(", "))?;
     }
+    Ok(())
 }
 
-fn surface(out: &mut String, name: &str, faces: &[Face]) {
-    let _ = writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT");
+fn surface<W: Write>(out: &mut W, name: &str, faces: &[Face]) -> std::fmt::Result {
+    writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT")?;
     for f in faces {
-        let _ = writeln!(out, "{}, {}", f.element + 1, face_label(f.local));
+        writeln!(out, "{}, {}", f.element + 1, face_label(f.local))?;
     }
+    Ok(())
 }
 
 fn face_set<'a>(mesh: &'a Mesh, name: &str) -> &'a [Face] {
@@ -203,45 +221,60 @@ fn node_set<'a>(mesh: &'a Mesh, name: &str) -> &'a [usize] {
         .map_or(&[], |nodes| nodes.as_slice())
 }
 
-fn interaction(out: &mut String, name: &str, penalty_normal: f64, mu: f64, stick_slope: f64) {
-    let _ = writeln!(out, "*SURFACE INTERACTION, NAME={name}");
-    let _ = writeln!(out, "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR");
-    let _ = writeln!(out, "{penalty_normal:.6e}");
+fn interaction<W: Write>(
+    out: &mut W,
+    name: &str,
+    penalty_normal: f64,
+    mu: f64,
+    stick_slope: f64,
+) -> std::fmt::Result {
+    writeln!(out, "*SURFACE INTERACTION, NAME={name}")?;
+    writeln!(out, "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR")?;
+    writeln!(out, "{penalty_normal:.6e}")?;
     // CalculiX needs mu > 0 on *FRICTION; mu = 0 is frictionless: no card.
     if mu > 0.0 {
-        let _ = writeln!(out, "*FRICTION");
-        let _ = writeln!(out, "{mu:.6e}, {stick_slope:.6e}");
+        writeln!(out, "*FRICTION")?;
+        writeln!(out, "{mu:.6e}, {stick_slope:.6e}")?;
     }
+    Ok(())
 }
 
 /// `*NODE` (set `NALL`) and one `*ELEMENT` block of type `element` per body
 /// id present (`ELSET=BODY<id>`), numbers 1-based.
-pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) {
-    let _ = writeln!(o, "*NODE, NSET=NALL");
+pub fn write_mesh<W: Write>(o: &mut W, mesh: &Mesh, element: ElementType) -> std::fmt::Result {
+    writeln!(o, "*NODE, NSET=NALL")?;
     for (i, p) in mesh.nodes.iter().enumerate() {
-        let _ = writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2]);
+        writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2])?;
     }
     let bodies: std::collections::BTreeSet<u8> = mesh.element_body.iter().copied().collect();
     for body in bodies {
-        let _ = writeln!(o, "*ELEMENT, TYPE={}, ELSET=BODY{body}", element.keyword());
+        writeln!(o, "*ELEMENT, TYPE={}, ELSET=BODY{body}", element.keyword())?;
         for (e, conn) in mesh.elements.iter().enumerate() {
             if mesh.element_body[e] == body {
                 let nodes: Vec<String> = conn.iter().map(|n| (n + 1).to_string()).collect();
-                let _ = writeln!(o, "{}, {}", e + 1, nodes.join(", "));
+                writeln!(o, "{}, {}", e + 1, nodes.join(", "))?;
             }
         }
     }
+    Ok(())
 }
 
 /// Writes `ids` (0-based) as the 1-based data lines of `*NSET, NSET=name`.
-pub fn write_node_set(o: &mut String, name: &str, ids: &[usize]) {
-    let _ = writeln!(o, "*NSET, NSET={name}");
-    id_lines(o, ids.iter().copied());
+pub fn write_node_set<W: Write>(o: &mut W, name: &str, ids: &[usize]) -> std::fmt::Result {
+    writeln!(o, "*NSET, NSET={name}")?;
+    id_lines(o, ids.iter().copied())
 }
 
-/// The deck for `mesh` (an SPP mesh with its named sets) under `spp`.
-pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) -> String {
-    let mut o = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+/// The deck for `mesh` (an SPP mesh with its named sets) under `spp`, the
+/// comment lines `comment` after the heading.
+fn write_deck<W: Write>(
+    o: &mut W,
+    mesh: &Mesh,
+    spp: &SppParams,
+    options: &DeckOptions,
+    heading: &str,
+    comment: &str,
+) -> std::fmt::Result {
     let g = &spp.geometry;
     let law = interface_law(spp);
     let u_max = spp.u_max();
@@ -249,14 +282,15 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         0.5 * spp.shear_modulus,
         2.0 / (spp.bulk_ratio * spp.shear_modulus),
     );
-    let _ = writeln!(o, "*HEADING");
-    let _ = writeln!(o, "{heading}");
-    let _ = writeln!(
+    writeln!(o, "*HEADING")?;
+    writeln!(o, "{heading}")?;
+    o.write_str(comment)?;
+    writeln!(
         o,
         "** Written by spp {} (spp export-inp). Units: mm, N, MPa, s, t.",
         env!("CARGO_PKG_VERSION")
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "** l_x = {}, H_c = {} mm, L = {} mm, R = {} mm, s = {} mm, substrate element <= {} mm, y0 = {:.6} mm",
         g.lateral_overlap,
@@ -266,17 +300,17 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         g.mesh_size,
         g.max_substrate_element,
         g.initial_offset()
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "** {} nodes, {} elements; deck numbers = spp numbers + 1",
         mesh.n_nodes(),
         mesh.n_elements()
-    );
+    )?;
 
-    write_mesh(&mut o, mesh, options.element);
-    let _ = writeln!(o, "*ELSET, ELSET=EALL");
-    let _ = writeln!(o, "BODY0, BODY1");
+    write_mesh(o, mesh, options.element)?;
+    writeln!(o, "*ELSET, ELSET=EALL")?;
+    writeln!(o, "BODY0, BODY1")?;
 
     let driven = node_set(mesh, "top_driven");
     for (name, nodes) in [
@@ -284,7 +318,7 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
         ("TOP_DRIVEN", driven),
         ("DRIVER", &driven[..driven.len().min(1)]),
     ] {
-        write_node_set(&mut o, name, nodes);
+        write_node_set(o, name, nodes)?;
     }
 
     let pillar = |i: u8| -> Vec<Face> {
@@ -293,72 +327,72 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
             .flat_map(|n| face_set(mesh, n).iter().copied())
             .collect()
     };
-    surface(&mut o, "PILLAR0", &pillar(0));
-    surface(&mut o, "PILLAR1", &pillar(1));
+    surface(o, "PILLAR0", &pillar(0))?;
+    surface(o, "PILLAR1", &pillar(1))?;
     if spp.tip_contact {
         for i in 0..=1 {
             surface(
-                &mut o,
+                o,
                 &format!("TIP{i}"),
                 face_set(mesh, &format!("pillar{i}_tip")),
-            );
+            )?;
             surface(
-                &mut o,
+                o,
                 &format!("SUBSTRATE{i}"),
                 face_set(mesh, &format!("substrate{i}_inner")),
-            );
+            )?;
         }
     }
 
-    let _ = writeln!(
+    writeln!(
         o,
         "** Compressible neo-Hooke: C10 = G/2, D1 = 2/K (G = {} MPa, K = {} G)",
         spp.shear_modulus, spp.bulk_ratio
-    );
-    let _ = writeln!(o, "*MATERIAL, NAME=PDMS");
-    let _ = writeln!(o, "*HYPERELASTIC, NEO HOOKE");
-    let _ = writeln!(o, "{c10:.9e}, {d1:.9e}");
+    )?;
+    writeln!(o, "*MATERIAL, NAME=PDMS")?;
+    writeln!(o, "*HYPERELASTIC, NEO HOOKE")?;
+    writeln!(o, "{c10:.9e}, {d1:.9e}")?;
     if options.procedure == Procedure::Dynamic {
-        let _ = writeln!(o, "*DENSITY");
-        let _ = writeln!(o, "{:.6e}", spp.density);
+        writeln!(o, "*DENSITY")?;
+        writeln!(o, "{:.6e}", spp.density)?;
     }
-    let _ = writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS");
+    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")?;
 
-    let _ = writeln!(
+    writeln!(
         o,
         "** Penalty = spp's {} E / s = {:.6e} MPa/mm (normal and stick slope); Coulomb mu = {}",
         spp.penalty_factor, law.penalty_normal, law.friction_coefficient
-    );
+    )?;
     interaction(
-        &mut o,
+        o,
         "PILLARS",
         law.penalty_normal,
         law.friction_coefficient,
         law.penalty_tangential,
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "*CONTACT PAIR, INTERACTION=PILLARS, TYPE=SURFACE TO SURFACE"
-    );
-    let _ = writeln!(o, "PILLAR0, PILLAR1");
+    )?;
+    writeln!(o, "PILLAR0, PILLAR1")?;
     if spp.tip_contact {
         interaction(
-            &mut o,
+            o,
             "TIPS",
             law.penalty_normal,
             law.friction_coefficient,
             law.penalty_tangential,
-        );
-        let _ = writeln!(
+        )?;
+        writeln!(
             o,
             "*CONTACT PAIR, INTERACTION=TIPS, TYPE=SURFACE TO SURFACE"
-        );
-        let _ = writeln!(o, "TIP0, SUBSTRATE1");
-        let _ = writeln!(
+        )?;
+        writeln!(o, "TIP0, SUBSTRATE1")?;
+        writeln!(
             o,
             "*CONTACT PAIR, INTERACTION=TIPS, TYPE=SURFACE TO SURFACE"
-        );
-        let _ = writeln!(o, "TIP1, SUBSTRATE0");
+        )?;
+        writeln!(o, "TIP1, SUBSTRATE0")?;
     }
 
     let period = match options.procedure {
@@ -369,40 +403,40 @@ pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) 
     let dt_max = (spp.max_increment / u_max).min(1.0) * period;
     let dt0 = 0.5 * dt_max;
     let dt_min = 1e-7 * period;
-    let _ = writeln!(o, "*AMPLITUDE, NAME=DRIVE");
-    let _ = writeln!(o, "0., 0., {period:.9e}, 1.");
-    let _ = writeln!(o, "*BOUNDARY");
-    let _ = writeln!(o, "BOTTOM_FIXED, 1, 3");
-    let _ = writeln!(o, "TOP_DRIVEN, 1, 1");
-    let _ = writeln!(o, "TOP_DRIVEN, 3, 3");
-    let _ = writeln!(
+    writeln!(o, "*AMPLITUDE, NAME=DRIVE")?;
+    writeln!(o, "0., 0., {period:.9e}, 1.")?;
+    writeln!(o, "*BOUNDARY")?;
+    writeln!(o, "BOTTOM_FIXED, 1, 3")?;
+    writeln!(o, "TOP_DRIVEN, 1, 1")?;
+    writeln!(o, "TOP_DRIVEN, 3, 3")?;
+    writeln!(
         o,
         "** Driver: u_y of TOP_DRIVEN from 0 to u_max = {u_max} mm over the step"
-    );
-    let _ = writeln!(o, "*STEP, NLGEOM, INC=100000");
+    )?;
+    writeln!(o, "*STEP, NLGEOM, INC=100000")?;
     match options.procedure {
         Procedure::Static => {
-            let _ = writeln!(o, "*STATIC");
+            writeln!(o, "*STATIC")?;
         }
         Procedure::Dynamic => {
-            let _ = writeln!(o, "*DYNAMIC");
+            writeln!(o, "*DYNAMIC")?;
         }
     }
-    let _ = writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}");
-    let _ = writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE");
-    let _ = writeln!(o, "TOP_DRIVEN, 2, 2, {u_max:.9e}");
+    writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}")?;
+    writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE")?;
+    writeln!(o, "TOP_DRIVEN, 2, 2, {u_max:.9e}")?;
     for set in ["TOP_DRIVEN", "BOTTOM_FIXED"] {
-        let _ = writeln!(o, "*NODE PRINT, NSET={set}, FREQUENCY=1, TOTALS=ONLY");
-        let _ = writeln!(o, "RF");
+        writeln!(o, "*NODE PRINT, NSET={set}, FREQUENCY=1, TOTALS=ONLY")?;
+        writeln!(o, "RF")?;
     }
-    let _ = writeln!(o, "*NODE PRINT, NSET=DRIVER, FREQUENCY=1");
-    let _ = writeln!(o, "U");
+    writeln!(o, "*NODE PRINT, NSET=DRIVER, FREQUENCY=1")?;
+    writeln!(o, "U")?;
     if options.field_output {
-        let _ = writeln!(o, "*NODE FILE, FREQUENCY=1");
-        let _ = writeln!(o, "U");
+        writeln!(o, "*NODE FILE, FREQUENCY=1")?;
+        writeln!(o, "U")?;
     }
-    let _ = writeln!(o, "*END STEP");
-    o
+    writeln!(o, "*END STEP")?;
+    Ok(())
 }
 
 #[cfg(test)]

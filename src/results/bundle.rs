@@ -14,7 +14,7 @@ use super::schema::{self, DatasetSpec};
 use super::timestamp::rfc3339_utc;
 use super::{Result, ResultError};
 use ndarray::ArrayView1;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 /// Value of the root `schema` attribute of a sweep file.
@@ -27,46 +27,68 @@ pub struct BundleJob<'a> {
     pub history: &'a History,
 }
 
-/// Writes the sweep file to `path` (truncating).
-pub fn write_sweep_bundle(
-    path: &Path,
-    sweep_id: i64,
-    name: &str,
-    jobs: &[BundleJob<'_>],
-) -> Result<()> {
-    let h5 = |source| ResultError::Hdf5 {
-        path: path.to_path_buf(),
-        source,
-    };
-    let params = |source| ResultError::Params {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = hdf5::File::create(path).map_err(h5)?;
-    string_attr(&file, "schema", SWEEP_SCHEMA).map_err(h5)?;
-    file.new_attr::<i64>()
-        .create("sweep_id")
-        .and_then(|a| a.write_scalar(&sweep_id))
-        .map_err(h5)?;
-    string_attr(&file, "name", name).map_err(h5)?;
-    string_attr(&file, "solver_version", env!("CARGO_PKG_VERSION")).map_err(h5)?;
-    string_attr(&file, "created", &rfc3339_utc(SystemTime::now())).map_err(h5)?;
-    let root = file.create_group("jobs").map_err(h5)?;
-    for job in jobs {
-        let g = root.create_group(&job.job_id.to_string()).map_err(h5)?;
+/// A sweep file being written: its root attributes at [`SweepBundle::create`],
+/// then one job at a time (so only one job's history need be in memory).
+pub struct SweepBundle {
+    path: PathBuf,
+    file: hdf5::File,
+    jobs: hdf5::Group,
+}
+
+impl SweepBundle {
+    fn h5(&self) -> impl Fn(hdf5::Error) -> ResultError + '_ {
+        |source| ResultError::Hdf5 {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Creates the file at `path` (truncating) with the sweep's attributes.
+    pub fn create(path: &Path, sweep_id: i64, name: &str) -> Result<SweepBundle> {
+        let h5 = |source| ResultError::Hdf5 {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = hdf5::File::create(path).map_err(h5)?;
+        string_attr(&file, "schema", SWEEP_SCHEMA).map_err(h5)?;
+        file.new_attr::<i64>()
+            .create("sweep_id")
+            .and_then(|a| a.write_scalar(&sweep_id))
+            .map_err(h5)?;
+        string_attr(&file, "name", name).map_err(h5)?;
+        string_attr(&file, "solver_version", env!("CARGO_PKG_VERSION")).map_err(h5)?;
+        string_attr(&file, "created", &rfc3339_utc(SystemTime::now())).map_err(h5)?;
+        let jobs = file.create_group("jobs").map_err(h5)?;
+        Ok(SweepBundle {
+            path: path.to_path_buf(),
+            file,
+            jobs,
+        })
+    }
+
+    /// Adds `/jobs/<job id>`.
+    pub fn add(&mut self, job: &BundleJob<'_>) -> Result<()> {
+        let h5 = self.h5();
+        let g = self
+            .jobs
+            .create_group(&job.job_id.to_string())
+            .map_err(&h5)?;
         g.new_attr::<i64>()
             .create("job_id")
             .and_then(|a| a.write_scalar(&job.job_id))
-            .map_err(h5)?;
-        string_attr(&g, "params", job.params_json).map_err(h5)?;
+            .map_err(&h5)?;
+        string_attr(&g, "params", job.params_json).map_err(&h5)?;
         let values: serde_json::Map<String, serde_json::Value> =
-            serde_json::from_str(job.params_json).map_err(params)?;
+            serde_json::from_str(job.params_json).map_err(|source| ResultError::Params {
+                path: self.path.clone(),
+                source,
+            })?;
         for (k, v) in &values {
             if let Some(x) = v.as_f64() {
                 g.new_attr::<f64>()
                     .create(k.as_str())
                     .and_then(|a| a.write_scalar(&x))
-                    .map_err(h5)?;
+                    .map_err(&h5)?;
             }
         }
         for c in &job.history.columns {
@@ -78,9 +100,16 @@ pub fn write_sweep_bundle(
                 name: col.name,
                 units: col.units,
             };
-            compressed(&g, spec, ArrayView1::from(c.values.as_slice())).map_err(h5)?;
+            compressed(&g, spec, ArrayView1::from(c.values.as_slice())).map_err(&h5)?;
         }
+        Ok(())
     }
-    file.close().map_err(h5)?;
-    Ok(())
+
+    /// Closes the file.
+    pub fn finish(self) -> Result<()> {
+        let SweepBundle { path, file, jobs } = self;
+        drop(jobs);
+        file.close()
+            .map_err(|source| ResultError::Hdf5 { path, source })
+    }
 }

@@ -71,7 +71,7 @@ async fn a_workflow_runs_through_the_queue_and_its_report_downloads() {
     let t = Instant::now();
     let done = loop {
         let v = app.get_json(&format!("/v1/discrepancy/{id}")).await;
-        if v["state"] != "running" {
+        if v["state"] == "succeeded" || v["state"] == "failed" {
             break v;
         }
         if t.elapsed() < Duration::from_secs(900) {

@@ -31,12 +31,28 @@ pub async fn spawn_app(root: &Path, cores: usize) -> TestApp {
 /// Starts `spp serve --data-dir dir --cores cores extra...` on port 0; its
 /// log goes to `<dir>.log` (appended, across restarts).
 pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
+    spawn_with(Command::new(env!("CARGO_BIN_EXE_spp")), dir, cores, extra).await
+}
+
+/// As [`spawn_app_in`], started with a soft open-file limit of `nofile`
+/// (the hard limit unchanged).
+pub async fn spawn_app_nofile(dir: &Path, cores: usize, nofile: u32) -> TestApp {
+    let mut sh = Command::new("sh");
+    sh.args([
+        "-c",
+        &format!("ulimit -Sn {nofile} && exec \"$0\" \"$@\""),
+        env!("CARGO_BIN_EXE_spp"),
+    ]);
+    spawn_with(sh, dir, cores, &[]).await
+}
+
+async fn spawn_with(mut command: Command, dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(dir.with_extension("log"))
         .unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spp"))
+    let mut child = command
         .args([
             "serve",
             "--bind",
@@ -92,6 +108,61 @@ pub fn tiny() -> Value {
 impl TestApp {
     pub fn pid(&self) -> u32 {
         self.child.id()
+    }
+
+    /// `host:port` of the server.
+    pub fn authority(&self) -> &str {
+        self.base.strip_prefix("http://").unwrap()
+    }
+
+    /// Sends `request` (a whole HTTP/1.1 request, `{host}` replaced by
+    /// the server's authority) on a fresh connection and returns the
+    /// status, the lower-cased headers and the body of the answer.
+    pub async fn raw(&self, request: &str) -> (u16, BTreeMap<String, String>, String) {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let mut s = tokio::net::TcpStream::connect(self.authority())
+            .await
+            .unwrap();
+        s.write_all(request.replace("{host}", self.authority()).as_bytes())
+            .await
+            .unwrap();
+        let mut out = Vec::new();
+        tokio::time::timeout(Duration::from_secs(20), s.read_to_end(&mut out))
+            .await
+            .expect("the server answers and closes")
+            .unwrap();
+        let text = String::from_utf8_lossy(&out).into_owned();
+        let (head, body) = text.split_once("\r\n\r\n").unwrap_or((&text, ""));
+        let mut lines = head.lines();
+        let status = lines
+            .next()
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(0);
+        let headers = lines
+            .filter_map(|l| l.split_once(':'))
+            .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_string()))
+            .collect();
+        (status, headers, body.to_string())
+    }
+
+    /// SIGTERM; waits for the exit and returns whether it was clean and
+    /// how long it took.
+    pub async fn terminate(mut self) -> (bool, Duration) {
+        let t = Instant::now();
+        let status = Command::new("kill")
+            .args(["-TERM", &self.pid().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let (ok, app) = tokio::task::spawn_blocking(move || {
+            let s = self.child.wait().unwrap();
+            (s.success(), self)
+        })
+        .await
+        .unwrap();
+        drop(app);
+        (ok, t.elapsed())
     }
 
     pub fn url(&self, path: &str) -> String {

@@ -5,6 +5,8 @@
 
 mod crash;
 mod discrepancy;
+mod guard;
+mod hardening;
 mod helpers;
 mod jobs;
 mod queue;
