@@ -97,6 +97,18 @@ impl Default for JobParams {
     }
 }
 
+/// Lower ends of the ranges that would otherwise be open at 0: values
+/// next to 0 pass a `> 0` check and then break the solve (measured, coarse
+/// mesh: `speed: 5e-324` and `u_max: 1e-300` make the time u / v or the
+/// step infinite, residual NaN; `shear_modulus: 1e-300` and
+/// `adhesion_range: 1e-300` stall the line search), while these minimums
+/// solve. They lie far below any experiment: 1 um/s, 1 um of travel, 1 kPa
+/// (the softest gels), 1 um of adhesion range.
+pub const MIN_SPEED: f64 = 1e-3;
+pub const MIN_TRAVEL: f64 = 1e-3;
+pub const MIN_SHEAR_MODULUS: f64 = 1e-3;
+pub const MIN_ADHESION_RANGE: f64 = 1e-3;
+
 /// A field outside its allowed range.
 #[derive(Clone, Debug, PartialEq, Serialize, thiserror::Error)]
 #[error("{field} = {value} is outside the allowed range {allowed}")]
@@ -133,14 +145,14 @@ impl JobParams {
             check("lx", self.lx, self.lx > 0.0 && self.lx <= 1.0, "(0, 1] (l_x <= 0: the pillars never touch)"),
             check("hc", self.hc, self.hc > 0.0 && self.hc <= l, format!("(0, {l}] mm = (0, pillar_height] (H_c <= 0: the pillars never touch; H_c > L: they would pierce the substrates)")),
             check("mu", self.mu, (0.0..=2.0).contains(&self.mu), "[0, 2]"),
-            check("shear_modulus", self.shear_modulus, self.shear_modulus > 0.0 && self.shear_modulus <= 1e3, "(0, 1000] MPa"),
+            check("shear_modulus", self.shear_modulus, (MIN_SHEAR_MODULUS..=1e3).contains(&self.shear_modulus), "[0.001, 1000] MPa"),
             check("bulk_ratio", self.bulk_ratio, (2.0..=1e4).contains(&self.bulk_ratio), "[2, 10000]"),
             check("mesh_size", self.mesh_size, (0.1..=1.0).contains(&self.mesh_size), "[0.1, 1] mm"),
             check("substrate_element", self.substrate_element, (self.mesh_size..=3.0).contains(&self.substrate_element), "[mesh_size, 3] mm"),
-            check("u_max", self.u_max.unwrap_or(1.0), self.u_max.is_none_or(|u| u > 0.0 && u <= 50.0), "(0, 50] mm or null (automatic)"),
-            check("speed", self.speed, self.speed > 0.0 && self.speed <= 100.0, "(0, 100] mm/s"),
+            check("u_max", self.u_max.unwrap_or(1.0), self.u_max.is_none_or(|u| (MIN_TRAVEL..=50.0).contains(&u)), "[0.001, 50] mm or null (automatic)"),
+            check("speed", self.speed, (MIN_SPEED..=100.0).contains(&self.speed), "[0.001, 100] mm/s"),
             check("adhesion_work", self.adhesion_work.unwrap_or(0.0), self.adhesion_work.is_none_or(|w| (0.0..=10.0).contains(&w)), "[0, 10] J/m^2 or null"),
-            check("adhesion_range", self.adhesion_range, self.adhesion_range > 0.0 && self.adhesion_range <= 1.0, "(0, 1] mm"),
+            check("adhesion_range", self.adhesion_range, (MIN_ADHESION_RANGE..=1.0).contains(&self.adhesion_range), "[0.001, 1] mm"),
             check("shear_strength", self.shear_strength, (0.0..=10.0).contains(&self.shear_strength), "[0, 10] MPa"),
         ];
         let errors: Vec<FieldError> = checks.into_iter().filter_map(Result::err).collect();
@@ -246,6 +258,31 @@ mod tests {
         assert!(errs[1]
             .to_string()
             .contains("hc = 5 is outside the allowed range (0, 4.8]"));
+    }
+
+    #[test]
+    fn values_next_to_zero_are_refused_at_their_minimum() {
+        let tiny = JobParams {
+            speed: 5e-324,
+            u_max: Some(1e-300),
+            shear_modulus: 1e-300,
+            adhesion_range: 1e-300,
+            ..JobParams::default()
+        };
+        let errs = tiny.validate().unwrap_err();
+        let fields: Vec<_> = errs.iter().map(|e| e.field).collect();
+        assert_eq!(
+            fields,
+            ["shear_modulus", "u_max", "speed", "adhesion_range"]
+        );
+        let least = JobParams {
+            speed: MIN_SPEED,
+            u_max: Some(MIN_TRAVEL),
+            shear_modulus: MIN_SHEAR_MODULUS,
+            adhesion_range: MIN_ADHESION_RANGE,
+            ..JobParams::default()
+        };
+        assert!(least.validate().is_ok());
     }
 
     #[test]
