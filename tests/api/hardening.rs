@@ -51,7 +51,10 @@ async fn after_600_workflow_posts_downloads_answer_and_sigterm_stops_in_grace() 
         posts.spawn(async move { post_workflow(&c, &u).await });
     }
     let mut ids = Vec::new();
-    while let Some(r) = posts.join_next().await {
+    while let Some(r) = tokio::time::timeout(Duration::from_secs(120), posts.join_next())
+        .await
+        .expect("the workflow posts hang")
+    {
         let (status, v) = r.unwrap();
         assert_eq!(status, 202, "{v}");
         ids.push(v["id"].as_i64().unwrap());
