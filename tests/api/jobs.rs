@@ -154,6 +154,7 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
     let r = app
         .client
         .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .json(&json!({}))
         .send()
         .await
         .unwrap();
@@ -195,6 +196,7 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
     let v: Value = app
         .client
         .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .json(&json!({}))
         .send()
         .await
         .unwrap()
@@ -205,6 +207,7 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
     let r = app
         .client
         .post(app.url("/v1/sweeps/999/cancel"))
+        .json(&json!({}))
         .send()
         .await
         .unwrap();
