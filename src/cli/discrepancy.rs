@@ -4,6 +4,7 @@
 //! pool on a data directory (like `spp serve`, without HTTP).
 
 use crate::config::Settings;
+use crate::discrepancy::request::check_model_geometry;
 use crate::discrepancy::service::LocalService;
 use crate::discrepancy::synth::{synthesize, SynthSpec};
 use crate::discrepancy::{observe, report, run as run_workflow, ModelPoint, Settings as Workflow};
@@ -136,6 +137,9 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 pub fn run_discrepancy(args: DiscrepancyArgs) -> anyhow::Result<()> {
     let t = Instant::now();
     let runs = read_folder(&args.measured)?;
+    for r in &runs {
+        check_model_geometry(&r.name, &r.configuration()?)?;
+    }
     let margin = 0.6;
     let obs = runs
         .iter()

@@ -228,7 +228,9 @@ fn check_jobs(o: &Observed, s: &Settings, meshes: [(f64, f64); 2]) -> Result<(),
     }
 }
 
-fn check_model_geometry(name: &str, c: &Configuration) -> Result<(), RequestError> {
+/// The run's `radius` header must be the model's pillar radius: the
+/// simulations cannot take another.
+pub fn check_model_geometry(name: &str, c: &Configuration) -> Result<(), RequestError> {
     let model = SppGeometry::default().radius;
     if (c.radius - model).abs() > 1e-9 * model {
         return Err(RequestError::Radius {

@@ -125,6 +125,16 @@ async fn cross_site_requests_are_refused_and_create_nothing() {
     assert_eq!(app.raw(get).await.0, 421, "reads are refused too");
     let list = app.get_json("/v1/sweeps").await;
     assert_eq!(list["sweeps"], json!([]), "nothing was created: {list}");
+    // No CORS: a preflight gets no Access-Control-Allow-Origin.
+    let preflight =
+        "OPTIONS /v1/sweeps HTTP/1.1\r\nHost: {host}\r\nOrigin: http://evil.example\r\n\
+                     Access-Control-Request-Method: POST\r\nConnection: close\r\n\r\n";
+    let (status, headers, _) = app.raw(preflight).await;
+    assert!(status >= 400, "{status}");
+    assert!(
+        !headers.keys().any(|k| k.starts_with("access-control-")),
+        "{headers:?}"
+    );
     // This server's own origin, and localhost, pass.
     let own = format!("Origin: {}\r\n", app.base);
     let (status, _, body) = app
