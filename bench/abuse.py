@@ -65,7 +65,7 @@ def request(port, method, path, body=b"", headers=None, host=None, raw=None, tim
     a hang; status 0 when the server closed the connection without an
     answer."""
     if raw is None:
-        h = {"Host": host or f"127.0.0.1:{port}", "Connection": "close"}
+        h = {"Host": f"127.0.0.1:{port}" if host is None else host, "Connection": "close"}
         h.update(headers or {})
         if body or method in ("POST", "PUT", "PATCH"):
             h.setdefault("Content-Length", str(len(body)))
@@ -125,7 +125,8 @@ def dechunk(b):
 
 
 class Tally:
-    COLUMNS = ("cases", "2xx/3xx", "4xx JSON", "4xx no JSON", "5xx", "hangs", "failed checks")
+    COLUMNS = ("cases", "2xx/3xx", "4xx JSON", "4xx no JSON", "closed", "5xx", "hangs",
+               "failed checks")
 
     def __init__(self):
         self.rows = {}
@@ -143,8 +144,7 @@ class Tally:
                 return
             status, hdrs, body = answer
             if status == 0:
-                row["4xx no JSON"] += 1  # closed without an answer: counted apart below
-                self.notes.append(f"{cls}: connection closed without an answer")
+                row["closed"] += 1  # closed without an answer (a timeout's way)
             elif status < 400:
                 row["2xx/3xx"] += 1
             elif status >= 500:
@@ -285,12 +285,13 @@ def header_cases(port):
     return cases
 
 
-def count_sweeps(port):
+def count_sweeps(port, prefix=""):
+    """Sweeps whose name starts with `prefix`."""
     n, before = 0, None
     while True:
         q = "/v1/sweeps?limit=100" + (f"&before={before}" if before else "")
         page = json.loads(request(port, "GET", q)[2])
-        n += len(page["sweeps"])
+        n += sum(s["name"].startswith(prefix) for s in page["sweeps"])
         before = page["next_before"]
         if not before:
             return n
@@ -408,7 +409,7 @@ def main():
     # 40 concurrent input decks of an s = 0.1 mm job: peak RSS.
     srv.start(cores=0)
     port = srv.port
-    fine = json.dumps({"name": "fine", "base": {"mesh_size": 0.1, "substrate_element": 1.0}}).encode()
+    fine = json.dumps({"name": "fine", "base": {"mesh_size": 0.1, "substrate_element": 0.1}}).encode()
     fine_job = json.loads(request(port, "POST", "/v1/sweeps", fine, JSON)[2])["jobs"][0]
     peak = [srv.rss_mb()]
     base_rss = peak[0]
@@ -426,14 +427,14 @@ def main():
     done.set()
     sampler.join()
     served = [a for a in answers if a and a[0] == 200]
-    busy = [a for a in answers if a and a[0] == 503 and "retry-after" in a[1]]
+    busy = [a for a in answers if a and a[0] == 429 and "retry-after" in a[1]]
     for a in answers:
-        t.add("40 concurrent s = 0.1 decks", a, a is not None and a[0] in (200, 503))
+        t.add("40 concurrent s = 0.1 decks", a, a is not None and a[0] in (200, 429))
     t.add("40 concurrent s = 0.1 decks", (200, {}, b""), peak[0] < 2048 and len(served) >= 1)
     size = len(served[0][2]) / 1e6 if served else 0
     figures.append(
         f"40 concurrent model.inp (s = 0.1 mm): {len(served)} served ({size:.0f} MB each), "
-        f"{len(busy)} got 503 with Retry-After, {time.monotonic() - t0:.1f} s; peak RSS "
+        f"{len(busy)} got 429 with Retry-After, {time.monotonic() - t0:.1f} s; peak RSS "
         f"{peak[0]:.0f} MB (idle {base_rss:.0f} MB)")
     srv.kill(signal.SIGTERM)
 
@@ -441,7 +442,7 @@ def main():
     for i in range(5):
         srv.start(cores=0)
         port = srv.port
-        n0 = count_sweeps(port)
+        n0 = count_sweeps(port, "half")
         s = socket.create_connection(("127.0.0.1", port))
         body = json.dumps({"name": f"half{i}", "base": {"mesh_size": 1.0}})
         s.sendall((f"POST /v1/sweeps HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
@@ -452,7 +453,7 @@ def main():
         srv.start(cores=0)
         port = srv.port
         a = request(port, "GET", "/v1/health")
-        n1 = count_sweeps(port) if a and a[0] == 200 else -1
+        n1 = count_sweeps(port, "half") if a and a[0] == 200 else -1
         t.add("SIGKILL mid-POST, restart", a, n1 == n0)
         srv.kill(signal.SIGTERM)
 

@@ -83,7 +83,7 @@ pub struct ServiceLimits {
     /// result files and HDF5).
     pub max_connections: usize,
     /// Downloads built on request (input decks, sweep files, sweep plots)
-    /// at once; more get 503 with `Retry-After`.
+    /// at once; more get 429 with `Retry-After`.
     pub heavy_downloads: usize,
     /// A streamed download whose reader takes nothing for this long is
     /// abandoned.

@@ -44,7 +44,7 @@ pub struct ServeArgs {
     /// Seconds a request body may take to arrive.
     #[arg(long, default_value_t = 30.0)]
     pub upload_timeout: f64,
-    /// Input decks, sweep files and sweep plots built at once (more: 503).
+    /// Input decks, sweep files and sweep plots built at once (more: 429).
     #[arg(long, default_value_t = 2)]
     pub heavy_downloads: usize,
     /// Discrepancy workflows run at once (more wait in their queue).

@@ -19,7 +19,7 @@ pub struct ApiError {
     pub field: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub errors: Option<Vec<ParamError>>,
-    /// Seconds for a `Retry-After` header (503: busy).
+    /// Seconds for a `Retry-After` header (429: busy).
     #[serde(skip)]
     pub retry_after: Option<u32>,
 }
@@ -73,9 +73,11 @@ impl ApiError {
         )
     }
 
-    /// 503 with `Retry-After: seconds`.
+    /// 429 with `Retry-After: seconds`: a limit on what clients may ask of
+    /// the server at once (a 4xx: the server is well, the request is to be
+    /// repeated later).
     pub fn busy(code: &'static str, message: impl Into<String>, seconds: u32) -> Self {
-        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, code, message);
+        let mut e = Self::new(StatusCode::TOO_MANY_REQUESTS, code, message);
         e.retry_after = Some(seconds);
         e
     }

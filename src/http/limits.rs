@@ -1,6 +1,6 @@
 //! Bounded work per request. Downloads built on request (an input deck,
 //! the sweep file, a sweep's plot) take a permit of [`HeavyDownloads`]
-//! (503 with `Retry-After` when none is free) and keep it until their body
+//! (429 with `Retry-After` when none is free) and keep it until their body
 //! is sent; the large ones are produced on a blocking thread into a
 //! [`ChunkSender`] and streamed, so a request holds a few chunks of its
 //! answer in memory, never the whole. The open-file limit, which caps the
@@ -36,7 +36,7 @@ impl HeavyDownloads {
         }
     }
 
-    /// A permit now, or 503 `busy` with `Retry-After`.
+    /// A permit now, or 429 `busy` with `Retry-After`.
     pub fn acquire(&self, what: &str) -> Result<OwnedSemaphorePermit, ApiError> {
         self.permits.clone().try_acquire_owned().map_err(|_| {
             ApiError::busy(
@@ -183,7 +183,7 @@ mod tests {
         let heavy = HeavyDownloads::new(1);
         let permit = heavy.acquire("x").unwrap();
         let e = heavy.acquire("x").unwrap_err();
-        assert_eq!(e.status, axum::http::StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(e.status, axum::http::StatusCode::TOO_MANY_REQUESTS);
         assert_eq!(e.retry_after, Some(RETRY_AFTER));
         let (body, mut tx) = streamed(Duration::from_secs(5), permit);
         let writer = tokio::task::spawn_blocking(move || {
