@@ -1,21 +1,22 @@
 //! Building and running the service from one [`Settings`]: the data
-//! directory (locked: one server per directory), the database (WAL,
-//! migrations), the reaper (at start and periodically), the worker pool,
-//! the discrepancy workflow runner and the HTTP server, and the shutdown
-//! sequence.
+//! directory ([`DataDir::open`]: lock, database, start-up reap), the
+//! tokens, the periodic reaper, the executor (the worker pool, or the
+//! Slurm executor), the discrepancy workflow runner and the HTTP server,
+//! and the shutdown sequence.
 
-use crate::config::Settings;
+use crate::config::{Executor, Settings};
+use crate::data_dir::DataDir;
 use crate::discrepancy::{queue as workflows, runner};
+use crate::http::auth::Access;
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
+use crate::slurm::{self, Keeper};
+use crate::token::Token;
 use crate::worker::{self, PoolHandle, PoolSettings, Shutdown};
 use anyhow::Context;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::SqlitePool;
-use std::fs::File;
 use std::future::Future;
 use std::sync::Arc;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
@@ -23,92 +24,62 @@ use tokio::sync::watch;
 pub struct Application {
     settings: Settings,
     listener: TcpListener,
-    db: SqlitePool,
-    worker: String,
-    _lock: File,
+    data: DataDir,
+    access: Access,
 }
 
-/// Opens (creating) the database in WAL mode and applies `migrations/`.
-pub async fn open_database(settings: &Settings) -> anyhow::Result<SqlitePool> {
-    let options = SqliteConnectOptions::new()
-        .filename(settings.database_path())
-        .create_if_missing(true)
-        .journal_mode(SqliteJournalMode::Wal)
-        .synchronous(SqliteSynchronous::Normal)
-        .foreign_keys(true)
-        .busy_timeout(Duration::from_secs(10));
-    let db = SqlitePoolOptions::new()
-        .max_connections(8)
-        .connect_with(options)
-        .await
-        .with_context(|| format!("opening {}", settings.database_path().display()))?;
-    sqlx::migrate!()
-        .run(&db)
-        .await
-        .context("applying migrations")?;
-    Ok(db)
+/// Refuses a non-loopback address without an API token, before anything
+/// is created.
+fn check_bind(settings: &Settings) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        settings.api_token_file.is_some() || settings.bind.ip().is_loopback(),
+        "refusing to listen on {}: it is not a loopback address, and without \
+         --api-token-file anyone who reaches it could submit and cancel sweeps; pass \
+         --api-token-file FILE (one line of 16 or more characters, mode 0600) or bind 127.0.0.1",
+        settings.bind
+    );
+    Ok(())
 }
 
-/// Removes result files a killed process left half-written (never served);
-/// one that cannot be removed (a read-only directory) is left, with a
-/// warning naming it.
-fn remove_partials(dir: &std::path::Path) -> anyhow::Result<usize> {
-    let mut n = 0;
-    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
-    for entry in entries {
-        let path = entry
-            .with_context(|| format!("reading {}", dir.display()))?
-            .path();
-        if path.extension().is_some_and(|e| e == "partial") {
-            match std::fs::remove_file(&path) {
-                Ok(()) => n += 1,
-                Err(e) => tracing::warn!(
-                    path = %path.display(),
-                    "cannot remove a partial result file of an earlier process: {e}"
-                ),
-            }
+/// The worker token (created on first start unless given) and the API
+/// token.
+fn load_access(settings: &Settings) -> anyhow::Result<Access> {
+    let api = settings
+        .api_token_file
+        .as_deref()
+        .map(Token::read)
+        .transpose()?;
+    let path = settings.worker_token_path();
+    let worker = match &settings.worker_token_file {
+        Some(p) => Token::read(p)?,
+        None => Token::read_or_create(&path)?,
+    };
+    tracing::info!(path = %path.display(), "worker token");
+    Ok(Access { worker, api })
+}
+
+/// `http://<addr>` as tasks on other hosts reach it: a server bound to all
+/// interfaces is named by its host name.
+fn tasks_url(url: &str) -> String {
+    match url
+        .strip_prefix("http://0.0.0.0:")
+        .or(url.strip_prefix("http://[::]:"))
+    {
+        Some(port) => {
+            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|h| h.trim().to_string())
+                .unwrap_or_else(|_| "localhost".into());
+            format!("http://{host}:{port}")
         }
+        None => url.to_string(),
     }
-    Ok(n)
 }
 
 impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Application> {
-        for dir in [settings.results_dir(), settings.tmp_dir()] {
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let lock_path = settings.data_dir.join("spp.lock");
-        let lock = File::create(&lock_path)
-            .with_context(|| format!("creating {}", lock_path.display()))?;
-        lock.try_lock().map_err(|_| {
-            anyhow::anyhow!(
-                "another `spp serve` is using {} (it holds {})",
-                settings.data_dir.display(),
-                lock_path.display()
-            )
-        })?;
-        let removed = remove_partials(&settings.results_dir())?;
-        if removed > 0 {
-            tracing::info!(
-                removed,
-                "removed partial result files of an earlier process"
-            );
-        }
-        let db = open_database(&settings).await?;
-        let start_ms = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        let worker = format!("local:{}:{start_ms}", std::process::id());
-        let queue = SqliteQueue::new(db.clone());
-        for r in queue.reap(settings.lease_timeout, true, &worker).await? {
-            tracing::warn!(
-                job = r.job_id,
-                attempts = r.attempts,
-                to = r.to.as_str(),
-                "orphaned job of an earlier process"
-            );
-        }
-        for w in workflows::recover(&db, &worker).await? {
+        check_bind(&settings)?;
+        let data = DataDir::open(&settings).await?;
+        for w in workflows::recover(&data.db, &data.worker).await? {
             tracing::warn!(
                 workflow = w.id,
                 attempts = w.attempts,
@@ -116,6 +87,7 @@ impl Application {
                 "discrepancy workflow of an earlier process"
             );
         }
+        let access = load_access(&settings)?;
         let listener = TcpListener::bind(settings.bind)
             .await
             .with_context(|| format!("binding {}", settings.bind))?;
@@ -128,9 +100,8 @@ impl Application {
         Ok(Application {
             settings,
             listener,
-            db,
-            worker,
-            _lock: lock,
+            data,
+            access,
         })
     }
 
@@ -145,22 +116,28 @@ impl Application {
         let Application {
             settings,
             listener,
-            db,
-            worker,
-            _lock,
+            data,
+            access,
         } = self;
+        let (db, worker) = (data.db.clone(), data.worker.clone());
+        let url = format!("http://{}", listener.local_addr()?);
         let queue = SqliteQueue::new(db.clone());
         let handle = Arc::new(PoolHandle::default());
         let (stop_tx, stop_rx) = watch::channel(false);
         let (abort_tx, abort_rx) = watch::channel(false);
         let (http_tx, mut http_rx) = watch::channel(false);
         let pool_settings = PoolSettings {
-            cores: settings.cores,
+            // Under Slurm the service solves nothing itself.
+            cores: match settings.executor {
+                Executor::Local => settings.cores,
+                Executor::Slurm(_) => 0,
+            },
             results_dir: settings.results_dir(),
             progress_interval: settings.progress_interval,
             poll_interval: Duration::from_millis(500),
             frame_stride: settings.frame_stride,
             worker: worker.clone(),
+            exit_when_idle: None,
         };
         let mut pool = tokio::spawn(worker::run_pool(
             queue.clone(),
@@ -176,16 +153,17 @@ impl Application {
             db.clone(),
             runner_settings(&settings, &worker),
             state.workflows.clone(),
-            handle,
+            handle.clone(),
             stop_rx.clone(),
         ));
         let reaper = tokio::spawn(reap_periodically(
             queue.clone(),
             settings.clone(),
             worker,
-            stop_rx,
+            stop_rx.clone(),
         ));
-        let app = http::router(state);
+        let keeper = spawn_keeper(&settings, &url, &db, &access, &handle, &stop_rx);
+        let app = http::router(state, access);
         let limits = settings.limits.clone();
         let server = tokio::spawn(async move {
             http::serve::serve(listener, app, &limits, async move {
@@ -209,12 +187,38 @@ impl Application {
             let _ = pool.await;
         }
         let _ = reaper.await;
+        if let Some(keeper) = keeper {
+            let _ = keeper.await;
+        }
         let _ = http_tx.send(true);
         server.await.context("HTTP server")?;
         db.close().await;
         tracing::info!("stopped");
         Ok(())
     }
+}
+
+/// The Slurm executor's keeper, when it is the executor; tasks reach the
+/// server at `url` unless the settings name another.
+fn spawn_keeper(
+    settings: &Settings,
+    url: &str,
+    db: &sqlx::SqlitePool,
+    access: &Access,
+    handle: &Arc<PoolHandle>,
+    stop: &watch::Receiver<bool>,
+) -> Option<tokio::task::JoinHandle<()>> {
+    let Executor::Slurm(slurm) = &settings.executor else {
+        return None;
+    };
+    let url = slurm.server_url.clone().unwrap_or_else(|| tasks_url(url));
+    tracing::info!(url, max_workers = slurm.max_workers, "Slurm executor");
+    let keeper = Keeper::new(db.clone(), slurm.clone(), &url, access.worker.clone());
+    Some(tokio::spawn(slurm::run_keeper(
+        keeper,
+        handle.clone(),
+        stop.clone(),
+    )))
 }
 
 fn runner_settings(settings: &Settings, worker: &str) -> runner::RunnerSettings {

@@ -245,14 +245,14 @@ pub async fn report(
 mod tests {
     use super::*;
     use crate::config::Settings;
-    use crate::startup::open_database;
+    use crate::data_dir::DataDir;
 
     async fn db(dir: &std::path::Path) -> SqlitePool {
         let settings = Settings {
             data_dir: dir.to_path_buf(),
             ..Settings::default()
         };
-        open_database(&settings).await.unwrap()
+        DataDir::open(&settings).await.unwrap().db
     }
 
     #[tokio::test]

@@ -10,7 +10,7 @@
 
 use super::model::{Effect, ModelPoint};
 use super::observed::{observe, Observed};
-use super::service::job_params;
+use crate::queue_model::job_params;
 use super::workflow::Settings;
 use crate::measured::{Configuration, MeasuredRun};
 use crate::params::JobParams;

@@ -15,7 +15,7 @@
 
 use super::queue::{self, ClaimedWorkflow, Finished, WorkflowLease};
 use super::request::{Plan, RequestLimits, WorkflowRequest};
-use super::service::QueueModel;
+use crate::queue_model::QueueModel;
 use super::{report, run as run_workflow, Settings};
 use crate::worker::{self, PoolHandle};
 use anyhow::Context;

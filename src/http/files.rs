@@ -13,13 +13,14 @@ use crate::queue::state::JobState;
 use crate::queue::store::{self, JobRow};
 use crate::results::bundle::{BundleJob, SweepBundle};
 use crate::results::reader::{read_history, History};
+use crate::text;
 use axum::body::{Body, Bytes};
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use futures_util::StreamExt;
 use serde_json::Value;
-use std::fmt::Write;
+use std::fmt::{self, Write};
 use std::path::PathBuf;
 use tokio_util::io::ReaderStream;
 
@@ -124,22 +125,27 @@ fn csv_value(v: f64) -> String {
     }
 }
 
-/// The header line and the rows `rows` of the history as CSV.
-fn csv_rows(h: &History, rows: std::ops::Range<usize>, header: bool) -> String {
-    let mut out = String::new();
+/// The header line (if `header`) and the rows `rows` of the history as
+/// CSV: a header of `name (units)`, then one line per increment.
+fn csv_rows(
+    out: &mut String,
+    h: &History,
+    rows: std::ops::Range<usize>,
+    header: bool,
+) -> fmt::Result {
     if header {
         let names: Vec<String> = h
             .columns
             .iter()
             .map(|c| format!("{} ({})", c.name, c.units))
             .collect();
-        let _ = writeln!(out, "{}", names.join(","));
+        writeln!(out, "{}", names.join(","))?;
     }
     for i in rows {
         let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
-        let _ = writeln!(out, "{}", row.join(","));
+        writeln!(out, "{}", row.join(","))?;
     }
-    out
+    Ok(())
 }
 
 pub async fn job_history(
@@ -154,7 +160,7 @@ pub async fn job_history(
     let chunks = futures_util::stream::unfold(0, move |start| {
         let out = (start == 0 || start < n).then(|| {
             let end = (start + CSV_ROWS_PER_CHUNK).min(n);
-            let text = csv_rows(&h, start..end, start == 0);
+            let text = text::build(|out| csv_rows(out, &h, start..end, start == 0));
             (
                 Ok::<_, std::convert::Infallible>(Bytes::from(text)),
                 end.max(1),

@@ -2,6 +2,8 @@
 //! web page in the user's browser can make it send (cross-site requests,
 //! DNS rebinding) and what a careless client sends:
 //!
+//! Without an API token (a loopback server, `--api-token-file` not given):
+//!
 //! - `Host` must name this server: its bound address (an IP literal is
 //!   any of the machine's addresses when bound to a wildcard address),
 //!   `localhost` when bound to a loopback or wildcard address, or a name of
@@ -11,6 +13,11 @@
 //!   must come from such a host (`http://` or `https://`); `Origin: null`
 //!   and foreign origins get 403. Clients that send no Origin (curl,
 //!   scripts) are not browsers and pass.
+//!
+//! With an API token those two are not made: a page cannot send the
+//! bearer token, and a server reached by its host name from other machines
+//! must answer to it. Always:
+//!
 //! - Its body must be declared `application/json` (415 otherwise): a page
 //!   can send `text/plain` or a form without asking, but `application/json`
 //!   from another origin needs a CORS preflight this server never grants.
@@ -39,10 +46,17 @@ pub struct Guard {
     pub allowed_hosts: Arc<Vec<String>>,
     pub body_limit: usize,
     pub upload_timeout: Duration,
+    /// Whether `Host` and `Origin` are checked (no API token).
+    pub cross_site_checks: bool,
 }
 
 impl Guard {
-    pub fn new(bound: SocketAddr, limits: &ServiceLimits, body_limit: usize) -> Guard {
+    pub fn new(
+        bound: SocketAddr,
+        limits: &ServiceLimits,
+        body_limit: usize,
+        cross_site_checks: bool,
+    ) -> Guard {
         Guard {
             bound,
             allowed_hosts: Arc::new(
@@ -54,6 +68,7 @@ impl Guard {
             ),
             body_limit,
             upload_timeout: limits.upload_timeout,
+            cross_site_checks,
         }
     }
 
@@ -248,9 +263,13 @@ fn is_length_limit(e: &axum::Error) -> bool {
 /// Content-Type, body.
 pub async fn check(State(g): State<Guard>, req: Request, next: Next) -> Response {
     let checked = async {
-        check_host(&g, &req)?;
+        if g.cross_site_checks {
+            check_host(&g, &req)?;
+        }
         if state_changing(req.method()) {
-            check_origin(&g, req.headers())?;
+            if g.cross_site_checks {
+                check_origin(&g, req.headers())?;
+            }
             check_content_type(req.headers())?;
             return buffered(&g, req).await;
         }
@@ -325,7 +344,7 @@ mod tests {
             allowed_hosts: allowed.iter().map(|s| s.to_string()).collect(),
             ..ServiceLimits::default()
         };
-        Guard::new(bind.parse().unwrap(), &limits, 1 << 20)
+        Guard::new(bind.parse().unwrap(), &limits, 1 << 20, true)
     }
 
     #[test]

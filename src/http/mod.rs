@@ -1,10 +1,13 @@
 //! The JSON API (`/v1/...`, `/metrics`), one file per resource; every
 //! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
-//! The OpenAPI document `openapi.json` describes every route below.
-//! [`guard`] checks every request (Host, Origin, Content-Type, body) and
-//! gives every error answer a JSON body; [`serve`] is the server with its
-//! connection limits and timeouts.
+//! The OpenAPI document `openapi.json` describes every route below. The
+//! worker routes (`/v1/worker/...`, `worker_api.rs`) need the worker
+//! token; the others need the API token when there is one (`auth.rs`).
+//! [`guard`] checks every request to the others (Host, Origin,
+//! Content-Type, body); every error answer gets a JSON body; [`serve`] is
+//! the server with its connection limits and timeouts.
 
+pub mod auth;
 mod discrepancy;
 mod error;
 mod files;
@@ -18,6 +21,9 @@ mod model;
 pub mod serve;
 mod sweeps;
 mod views;
+mod worker_api;
+mod worker_lease;
+mod worker_upload;
 
 pub use error::{redact_dir, ApiError};
 
@@ -58,7 +64,7 @@ impl AppState {
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 19] = [
+pub const ROUTES: [(&str, &str); 26] = [
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -78,12 +84,37 @@ pub const ROUTES: [(&str, &str); 19] = [
     ("get", "/v1/discrepancy/{id}"),
     ("get", "/v1/discrepancy/{id}/report.json"),
     ("get", "/v1/discrepancy/{id}/report.md"),
+    ("get", "/v1/worker/config"),
+    ("post", "/v1/worker/claim"),
+    ("post", "/v1/worker/jobs/{id}/heartbeat"),
+    ("post", "/v1/worker/jobs/{id}/progress"),
+    ("put", "/v1/worker/jobs/{id}/result"),
+    ("post", "/v1/worker/jobs/{id}/fail"),
+    ("post", "/v1/worker/jobs/{id}/release"),
 ];
 
-pub fn router(state: AppState) -> Router {
+pub fn router(state: AppState, access: auth::Access) -> Router {
     let limit = state.settings.max_body_bytes;
-    let guard = guard::Guard::new(state.settings.bind, &state.settings.limits, limit);
-    Router::new()
+    let guard = guard::Guard::new(
+        state.settings.bind,
+        &state.settings.limits,
+        limit,
+        access.api.is_none(),
+    );
+    let workers = worker_api::router(worker_lease::WorkerApi {
+        queue: crate::queue::SqliteQueue::new(state.db.clone()),
+        settings: state.settings.clone(),
+        wake: state.pool.clone(),
+        uploads: Default::default(),
+    })
+    .route_layer(axum::middleware::from_fn_with_state(
+        auth::Required {
+            token: access.worker,
+            what: "worker token",
+        },
+        auth::require,
+    ));
+    let mut api = Router::new()
         .route("/v1/health", get(health::health))
         .route("/metrics", get(metrics::metrics))
         .route(
@@ -110,7 +141,22 @@ pub fn router(state: AppState) -> Router {
         .route(
             "/v1/discrepancy/{id}/report.md",
             get(discrepancy::report_md),
-        )
+        );
+    if let Some(token) = access.api {
+        api = api.route_layer(axum::middleware::from_fn_with_state(
+            auth::Required {
+                token,
+                what: "API token",
+            },
+            auth::require,
+        ));
+    }
+    // The guard's body limit and timeout are for the API's JSON bodies; the
+    // worker routes have their token, their lease checks and a streamed
+    // upload of their own.
+    api.layer(DefaultBodyLimit::max(limit))
+        .layer(middleware::from_fn_with_state(guard, guard::check))
+        .nest("/v1/worker", workers)
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })
@@ -121,8 +167,6 @@ pub fn router(state: AppState) -> Router {
                 "this route does not take this method; see /v1/openapi.json",
             )
         })
-        .layer(DefaultBodyLimit::max(limit))
-        .layer(middleware::from_fn_with_state(guard, guard::check))
         .layer(middleware::map_response(guard::json_errors))
         .with_state(state)
 }

@@ -66,9 +66,17 @@ pub struct JobView {
     pub progress: ProgressView,
     pub attempts: i64,
     pub error: Option<String>,
+    /// The kind of `error`, machine-readable: the solver's kind of failure
+    /// (`diverged`, `stagnated`, ...) or what else ended the job.
+    pub error_code: Option<String>,
     pub timings: Timings,
     /// The job whose solve this one reuses (same content hash).
     pub reused_from: Option<i64>,
+    /// Who holds (or last held) the job: `local:...` for the server's own
+    /// pool, else the remote worker's name.
+    pub worker: Option<String>,
+    /// The Slurm job id of the task that holds (or last held) the job.
+    pub slurm_job_id: Option<String>,
     pub links: BTreeMap<&'static str, String>,
 }
 
@@ -98,6 +106,7 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
         },
         attempts: j.attempts,
         error: j.error.clone(),
+        error_code: j.error_code.clone(),
         timings: Timings {
             created_at: time(Some(j.created_at)),
             started_at: time(j.started_at),
@@ -112,6 +121,8 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
             solve_seconds: j.solve_seconds,
         },
         reused_from: j.reused_from,
+        worker: j.worker.clone(),
+        slurm_job_id: j.slurm_job_id.clone(),
         links,
     }
 }
@@ -159,6 +170,8 @@ pub struct JobBrief {
     pub id: i64,
     pub state: JobState,
     pub fraction: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slurm_job_id: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -173,6 +186,8 @@ pub struct SweepView {
     pub progress: f64,
     pub eta_seconds: Option<f64>,
     pub done: bool,
+    /// Slurm job ids of the tasks running the sweep's jobs now.
+    pub slurm_job_ids: Vec<String>,
     pub jobs: Vec<JobBrief>,
 }
 
@@ -202,12 +217,20 @@ pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> Swee
         },
         eta_seconds: eta_seconds(jobs, now, cores),
         done: jobs.iter().all(|j| j.state().is_terminal()),
+        slurm_job_ids: jobs
+            .iter()
+            .filter(|j| j.state() == JobState::Running)
+            .filter_map(|j| j.slurm_job_id.clone())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect(),
         jobs: jobs
             .iter()
             .map(|j| JobBrief {
                 id: j.id,
                 state: j.state(),
                 fraction: shown(fraction(j)),
+                slurm_job_id: j.slurm_job_id.clone(),
             })
             .collect(),
     }
@@ -236,8 +259,10 @@ mod tests {
             finished_at: None,
             solve_seconds: solve,
             error: None,
+            error_code: None,
             result_file: None,
             reused_from: None,
+            slurm_job_id: None,
         }
     }
 
@@ -264,6 +289,17 @@ mod tests {
         assert_eq!(v["jobs"][2]["fraction"].to_string(), "0.1", "{v}");
         let v = serde_json::to_value(job_view(&jobs[4], 100.0)).unwrap();
         assert_eq!(v["progress"]["fraction"].to_string(), "0.1235", "{v}");
+    }
+
+    #[test]
+    fn a_failed_job_shows_its_error_and_code() {
+        let mut failed = row("failed", 0.4, Some(0.0), None);
+        failed.error = Some("no convergence ...: stagnated after 5 iterations".into());
+        failed.error_code = Some("stagnated".into());
+        let v = serde_json::to_value(job_view(&failed, 100.0)).unwrap();
+        assert_eq!(v["error_code"], "stagnated", "{v}");
+        let v = serde_json::to_value(job_view(&row("queued", 0.0, None, None), 100.0)).unwrap();
+        assert!(v["error_code"].is_null(), "{v}");
     }
 
     #[test]

@@ -39,7 +39,7 @@ use crate::params::JobParams;
 use spp_solver::mesh::{spp_mesh, Face, Mesh, MeshError};
 use spp_solver::spp::setup::interface_law;
 use spp_solver::spp::SppParams;
-use std::fmt::Write;
+use std::fmt::{self, Write};
 
 /// Hex8 face node lists of the C3D8 element for the face labels S1..S6, in
 /// the manuals' 1-based numbering: S1 = 1-2-3-4 (zeta = -1),
@@ -163,7 +163,7 @@ pub fn write_job_deck<W: Write>(
     mesh: &Mesh,
     spp: &SppParams,
     options: &DeckOptions,
-) -> std::fmt::Result {
+) -> fmt::Result {
     let heading = format!(
         "spp job lx={} hc={} mu={} mesh_size={}",
         params.lx, params.hc, params.mu, params.mesh_size
@@ -192,7 +192,7 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
 }
 
 /// Writes `ids` (0-based) as 1-based data lines of at most 8 entries.
-fn id_lines<W: Write>(out: &mut W, ids: impl IntoIterator<Item = usize>) -> std::fmt::Result {
+fn id_lines<W: Write>(out: &mut W, ids: impl IntoIterator<Item = usize>) -> fmt::Result {
     let ids: Vec<usize> = ids.into_iter().collect();
     for chunk in ids.chunks(8) {
         let line: Vec<String> = chunk.iter().map(|i| (i + 1).to_string()).collect();
@@ -201,7 +201,7 @@ fn id_lines<W: Write>(out: &mut W, ids: impl IntoIterator<Item = usize>) -> std:
     Ok(())
 }
 
-fn surface<W: Write>(out: &mut W, name: &str, faces: &[Face]) -> std::fmt::Result {
+fn surface<W: Write>(out: &mut W, name: &str, faces: &[Face]) -> fmt::Result {
     writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT")?;
     for f in faces {
         writeln!(out, "{}, {}", f.element + 1, face_label(f.local))?;
@@ -227,7 +227,7 @@ fn interaction<W: Write>(
     penalty_normal: f64,
     mu: f64,
     stick_slope: f64,
-) -> std::fmt::Result {
+) -> fmt::Result {
     writeln!(out, "*SURFACE INTERACTION, NAME={name}")?;
     writeln!(out, "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR")?;
     writeln!(out, "{penalty_normal:.6e}")?;
@@ -241,7 +241,7 @@ fn interaction<W: Write>(
 
 /// `*NODE` (set `NALL`) and one `*ELEMENT` block of type `element` per body
 /// id present (`ELSET=BODY<id>`), numbers 1-based.
-pub fn write_mesh<W: Write>(o: &mut W, mesh: &Mesh, element: ElementType) -> std::fmt::Result {
+pub fn write_mesh<W: Write>(o: &mut W, mesh: &Mesh, element: ElementType) -> fmt::Result {
     writeln!(o, "*NODE, NSET=NALL")?;
     for (i, p) in mesh.nodes.iter().enumerate() {
         writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2])?;
@@ -260,7 +260,7 @@ pub fn write_mesh<W: Write>(o: &mut W, mesh: &Mesh, element: ElementType) -> std
 }
 
 /// Writes `ids` (0-based) as the 1-based data lines of `*NSET, NSET=name`.
-pub fn write_node_set<W: Write>(o: &mut W, name: &str, ids: &[usize]) -> std::fmt::Result {
+pub fn write_node_set<W: Write>(o: &mut W, name: &str, ids: &[usize]) -> fmt::Result {
     writeln!(o, "*NSET, NSET={name}")?;
     id_lines(o, ids.iter().copied())
 }
@@ -274,7 +274,7 @@ fn write_deck<W: Write>(
     options: &DeckOptions,
     heading: &str,
     comment: &str,
-) -> std::fmt::Result {
+) -> fmt::Result {
     let g = &spp.geometry;
     let law = interface_law(spp);
     let u_max = spp.u_max();
@@ -312,6 +312,8 @@ fn write_deck<W: Write>(
     writeln!(o, "*ELSET, ELSET=EALL")?;
     writeln!(o, "BODY0, BODY1")?;
 
+/// The node sets of the boundary conditions and the contact surfaces.
+fn sets<W: Write>(o: &mut W, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
     let driven = node_set(mesh, "top_driven");
     for (name, nodes) in [
         ("BOTTOM_FIXED", node_set(mesh, "bottom_fixed")),
@@ -320,7 +322,6 @@ fn write_deck<W: Write>(
     ] {
         write_node_set(o, name, nodes)?;
     }
-
     let pillar = |i: u8| -> Vec<Face> {
         [format!("pillar{i}_lateral"), format!("pillar{i}_tip")]
             .iter()
@@ -343,6 +344,8 @@ fn write_deck<W: Write>(
             )?;
         }
     }
+    Ok(())
+}
 
     writeln!(
         o,
@@ -394,7 +397,13 @@ fn write_deck<W: Write>(
         )?;
         writeln!(o, "TIP1, SUBSTRATE0")?;
     }
+    Ok(())
+}
 
+/// The loading and the step: the driver's ramp, the increments, the
+/// printed reactions and driver displacement.
+fn step<W: Write>(o: &mut W, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
+    let u_max = spp.u_max();
     let period = match options.procedure {
         Procedure::Static => 1.0,
         Procedure::Dynamic => u_max / spp.speed,

@@ -125,8 +125,12 @@ pub struct JobRow {
     pub finished_at: Option<f64>,
     pub solve_seconds: Option<f64>,
     pub error: Option<String>,
+    /// The machine-readable kind of `error`.
+    pub error_code: Option<String>,
     pub result_file: Option<String>,
     pub reused_from: Option<i64>,
+    /// The Slurm task that holds (or last held) the job.
+    pub slurm_job_id: Option<String>,
 }
 
 impl JobRow {

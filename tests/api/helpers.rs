@@ -31,7 +31,17 @@ pub async fn spawn_app(root: &Path, cores: usize) -> TestApp {
 /// Starts `spp serve --data-dir dir --cores cores extra...` on port 0; its
 /// log goes to `<dir>.log` (appended, across restarts).
 pub async fn spawn_app_in(dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
-    spawn_with(Command::new(env!("CARGO_BIN_EXE_spp")), dir, cores, extra).await
+    spawn_app_env(dir, cores, extra, &[]).await
+}
+
+/// [`spawn_app_in`] with environment variables for the server.
+pub async fn spawn_app_env(
+    dir: &Path,
+    cores: usize,
+    extra: &[&str],
+    env: &[(&str, &Path)],
+) -> TestApp {
+    spawn_with(Command::new(env!("CARGO_BIN_EXE_spp")), dir, cores, extra, env).await
 }
 
 /// As [`spawn_app_in`], started with a soft open-file limit of `nofile`
@@ -43,26 +53,30 @@ pub async fn spawn_app_nofile(dir: &Path, cores: usize, nofile: u32) -> TestApp 
         &format!("ulimit -Sn {nofile} && exec \"$0\" \"$@\""),
         env!("CARGO_BIN_EXE_spp"),
     ]);
-    spawn_with(sh, dir, cores, &[]).await
+    spawn_with(sh, dir, cores, &[], &[]).await
 }
 
-async fn spawn_with(mut command: Command, dir: &Path, cores: usize, extra: &[&str]) -> TestApp {
+async fn spawn_with(
+    mut command: Command,
+    dir: &Path,
+    cores: usize,
+    extra: &[&str],
+    env: &[(&str, &Path)],
+) -> TestApp {
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(dir.with_extension("log"))
         .unwrap();
+    command.args(["serve", "--cores", &cores.to_string()]);
+    if !extra.contains(&"--bind") {
+        command.args(["--bind", "127.0.0.1:0"]);
+    }
     let mut child = command
-        .args([
-            "serve",
-            "--bind",
-            "127.0.0.1:0",
-            "--cores",
-            &cores.to_string(),
-        ])
         .arg("--data-dir")
         .arg(dir)
         .args(extra)
+        .envs(env.iter().copied())
         .stdout(Stdio::piped())
         .stderr(log)
         .spawn()

@@ -10,4 +10,5 @@ mod hardening;
 mod helpers;
 mod jobs;
 mod queue;
+mod remote;
 mod submit;

@@ -84,26 +84,6 @@ impl CscMatrix {
             }
         }
     }
-
-    /// Largest |A_ij - A_ji| relative to the largest |A_ij|.
-    pub fn relative_asymmetry(&self) -> f64 {
-        let p = &self.pattern;
-        let (mut amax, mut dmax) = (0.0_f64, 0.0_f64);
-        for c in 0..p.n {
-            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
-                let r = p.row_idx[k];
-                amax = amax.max(self.values[k].abs());
-                if let Some(kt) = p.position(c, r) {
-                    dmax = dmax.max((self.values[k] - self.values[kt]).abs());
-                }
-            }
-        }
-        if amax > 0.0 {
-            dmax / amax
-        } else {
-            0.0
-        }
-    }
 }
 
 /// faer's parallelism for `threads` threads (1 = sequential).
@@ -127,8 +107,23 @@ pub enum LinearSolverError {
     Singular { n: usize, solver: &'static str },
     #[error("out of memory factorizing {n} equations")]
     OutOfMemory { n: usize },
+    /// METIS's nested dissection returned an error status.
+    #[error("METIS failed to order {n} equations (status {status})")]
+    Metis { n: usize, status: i32 },
+    /// A graph too large for METIS's 32-bit indices.
+    #[error("{entries} graph entries of {n} equations exceed METIS's 32-bit index range")]
+    IndexRange { n: usize, entries: usize },
     #[error("factorize() or solve() called before analyze() on a matching pattern")]
     NotAnalyzed,
+}
+
+impl LinearSolverError {
+    /// Whether the failure depends on the matrix's values (a singular or
+    /// unfactorizable matrix, which another matrix may not be), rather than
+    /// on resources or the pattern, which a retry does not change.
+    pub fn is_numerical(&self) -> bool {
+        matches!(self, LinearSolverError::Singular { .. })
+    }
 }
 
 /// A direct sparse solver with symbolic reuse.
