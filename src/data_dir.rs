@@ -88,14 +88,24 @@ fn lock(dir: &Path) -> anyhow::Result<File> {
     Ok(lock)
 }
 
-/// Removes result files a killed process left half-written; never served.
+/// Removes result files a killed process left half-written (never served);
+/// one that cannot be removed (a read-only directory) is left, with a
+/// warning naming it.
 fn remove_partials(dir: &Path) -> anyhow::Result<usize> {
     let mut n = 0;
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
+    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+    for entry in entries {
+        let path = entry
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
         if path.extension().is_some_and(|e| e == "partial") {
-            std::fs::remove_file(&path)?;
-            n += 1;
+            match std::fs::remove_file(&path) {
+                Ok(()) => n += 1,
+                Err(e) => tracing::warn!(
+                    path = %path.display(),
+                    "cannot remove a partial result file of an earlier process: {e}"
+                ),
+            }
         }
     }
     Ok(n)

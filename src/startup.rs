@@ -1,10 +1,12 @@
 //! Building and running the service from one [`Settings`]: the data
 //! directory ([`DataDir::open`]: lock, database, start-up reap), the
 //! tokens, the periodic reaper, the executor (the worker pool, or the
-//! Slurm executor) and the HTTP server, and the shutdown sequence.
+//! Slurm executor), the discrepancy workflow runner and the HTTP server,
+//! and the shutdown sequence.
 
 use crate::config::{Executor, Settings};
 use crate::data_dir::DataDir;
+use crate::discrepancy::{queue as workflows, runner};
 use crate::http::auth::Access;
 use crate::http::{self, AppState};
 use crate::queue::SqliteQueue;
@@ -77,10 +79,24 @@ impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Application> {
         check_bind(&settings)?;
         let data = DataDir::open(&settings).await?;
+        for w in workflows::recover(&data.db, &data.worker).await? {
+            tracing::warn!(
+                workflow = w.id,
+                attempts = w.attempts,
+                to = w.state,
+                "discrepancy workflow of an earlier process"
+            );
+        }
         let access = load_access(&settings)?;
         let listener = TcpListener::bind(settings.bind)
             .await
             .with_context(|| format!("binding {}", settings.bind))?;
+        // The Host and Origin checks compare against the port bound (port 0
+        // picks one).
+        let settings = Settings {
+            bind: listener.local_addr()?,
+            ..settings
+        };
         Ok(Application {
             settings,
             listener,
@@ -132,31 +148,28 @@ impl Application {
                 abort_running: abort_rx,
             },
         ));
+        let state = AppState::new(db.clone(), settings.clone(), handle.clone());
+        let workflow_runner = tokio::spawn(runner::run_workflows(
+            db.clone(),
+            runner_settings(&settings, &worker),
+            state.workflows.clone(),
+            handle.clone(),
+            stop_rx.clone(),
+        ));
         let reaper = tokio::spawn(reap_periodically(
             queue.clone(),
             settings.clone(),
             worker,
             stop_rx.clone(),
         ));
-        let keeper = match &settings.executor {
-            Executor::Local => None,
-            Executor::Slurm(slurm) => {
-                let url = slurm.server_url.clone().unwrap_or_else(|| tasks_url(&url));
-                tracing::info!(url, max_workers = slurm.max_workers, "Slurm executor");
-                let keeper = Keeper::new(db.clone(), slurm.clone(), &url, access.worker.clone());
-                Some(tokio::spawn(slurm::run_keeper(
-                    keeper,
-                    handle.clone(),
-                    stop_rx.clone(),
-                )))
-            }
-        };
-        let state = AppState::new(db.clone(), settings.clone(), handle);
+        let keeper = spawn_keeper(&settings, &url, &db, &access, &handle, &stop_rx);
         let app = http::router(state, access);
+        let limits = settings.limits.clone();
         let server = tokio::spawn(async move {
-            axum::serve(listener, app)
-                .with_graceful_shutdown(async move { worker::stopped(&mut http_rx).await })
-                .await
+            http::serve::serve(listener, app, &limits, async move {
+                worker::stopped(&mut http_rx).await
+            })
+            .await
         });
         shutdown.await;
         tracing::info!(
@@ -164,6 +177,7 @@ impl Application {
             settings.shutdown_grace
         );
         let _ = stop_tx.send(true);
+        let _ = workflow_runner.await;
         if tokio::time::timeout(settings.shutdown_grace, &mut pool)
             .await
             .is_err()
@@ -177,10 +191,47 @@ impl Application {
             let _ = keeper.await;
         }
         let _ = http_tx.send(true);
-        server.await?.context("HTTP server")?;
+        server.await.context("HTTP server")?;
         db.close().await;
         tracing::info!("stopped");
         Ok(())
+    }
+}
+
+/// The Slurm executor's keeper, when it is the executor; tasks reach the
+/// server at `url` unless the settings name another.
+fn spawn_keeper(
+    settings: &Settings,
+    url: &str,
+    db: &sqlx::SqlitePool,
+    access: &Access,
+    handle: &Arc<PoolHandle>,
+    stop: &watch::Receiver<bool>,
+) -> Option<tokio::task::JoinHandle<()>> {
+    let Executor::Slurm(slurm) = &settings.executor else {
+        return None;
+    };
+    let url = slurm.server_url.clone().unwrap_or_else(|| tasks_url(url));
+    tracing::info!(url, max_workers = slurm.max_workers, "Slurm executor");
+    let keeper = Keeper::new(db.clone(), slurm.clone(), &url, access.worker.clone());
+    Some(tokio::spawn(slurm::run_keeper(
+        keeper,
+        handle.clone(),
+        stop.clone(),
+    )))
+}
+
+fn runner_settings(settings: &Settings, worker: &str) -> runner::RunnerSettings {
+    runner::RunnerSettings {
+        slots: settings.limits.workflow_slots,
+        worker: worker.to_string(),
+        results_dir: settings.results_dir(),
+        reports_dir: settings.data_dir.join("discrepancy"),
+        poll_interval: Duration::from_millis(500),
+        limits: crate::discrepancy::request::RequestLimits {
+            max_files: settings.limits.max_workflow_files,
+            max_jobs: settings.max_jobs_per_sweep,
+        },
     }
 }
 

@@ -6,7 +6,9 @@
 //! `candidates` for step c) on its [`settings`], [`report`] the output,
 //! [`model`] the trait behind which the simulations run (implemented on the
 //! service's queue and pool by `crate::queue_model`); [`synth`] writes
-//! measured-like files from simulations.
+//! measured-like files from simulations. Over HTTP a workflow is a durable
+//! job: [`request`] checks what is posted, [`queue`] stores it in the
+//! `workflows` table, [`runner`] runs it.
 
 mod candidates;
 mod fit;
@@ -14,7 +16,10 @@ mod locate;
 pub mod misfit;
 pub mod model;
 pub mod observed;
+pub mod queue;
 pub mod report;
+pub mod request;
+pub mod runner;
 pub mod settings;
 pub mod surface;
 pub mod synth;

@@ -36,7 +36,6 @@
 //! interfacial shear strength tau0; [`job_deck`] refuses such jobs.
 
 use crate::params::JobParams;
-use crate::text;
 use spp_solver::mesh::{spp_mesh, Face, Mesh, MeshError};
 use spp_solver::spp::setup::interface_law;
 use spp_solver::spp::SppParams;
@@ -134,9 +133,9 @@ pub enum ExportError {
     NotExportable { feature: &'static str },
 }
 
-/// The deck of one job: validates the parameters, builds the job's mesh and
-/// writes it with the job's material, contact, loading and `options`.
-pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, ExportError> {
+/// The job's mesh and solver parameters for its deck: validates the
+/// parameters and refuses what has no standard keyword.
+pub fn job_model(params: &JobParams) -> Result<(Mesh, SppParams), ExportError> {
     if let Err(errors) = params.validate() {
         let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
         return Err(ExportError::Params(text.join("; ")));
@@ -153,11 +152,22 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
     }
     let spp = params.to_spp(1);
     let mesh = spp_mesh(&spp.geometry)?;
+    Ok((mesh, spp))
+}
+
+/// Writes the deck of `params` on `mesh` (from [`job_model`]) to `out`,
+/// as it goes: a streamed download holds only what `out` buffers.
+pub fn write_job_deck<W: Write>(
+    out: &mut W,
+    params: &JobParams,
+    mesh: &Mesh,
+    spp: &SppParams,
+    options: &DeckOptions,
+) -> fmt::Result {
     let heading = format!(
         "spp job lx={} hc={} mu={} mesh_size={}",
         params.lx, params.hc, params.mu, params.mesh_size
     );
-    let mut text = deck(&mesh, &spp, options, &heading);
     // The job's parameters as comment lines after the heading (input lines
     // stay far below the manuals' 256 characters).
     let json = params.to_json();
@@ -165,21 +175,24 @@ pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, Exp
         .trim_matches(|c| c == '{' || c == '}')
         .split(',')
         .collect();
-    let comment = text::build(|c| {
-        for chunk in fields.chunks(4) {
-            writeln!(c, "** params: {}", chunk.join(", "))?;
-        }
-        Ok(())
-    });
-    let at = text
-        .find("** Written by")
-        .expect("deck has its comment lines");
-    text.insert_str(at, &comment);
+    let mut comment = String::new();
+    for chunk in fields.chunks(4) {
+        writeln!(comment, "** params: {}", chunk.join(", "))?;
+    }
+    write_deck(out, mesh, spp, options, &heading, &comment)
+}
+
+/// The deck of one job: validates the parameters, builds the job's mesh and
+/// writes it with the job's material, contact, loading and `options`.
+pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, ExportError> {
+    let (mesh, spp) = job_model(params)?;
+    let mut text = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+    write_job_deck(&mut text, params, &mesh, &spp, options).expect("writing to a String");
     Ok(text)
 }
 
 /// Writes `ids` (0-based) as 1-based data lines of at most 8 entries.
-fn id_lines(out: &mut String, ids: impl IntoIterator<Item = usize>) -> fmt::Result {
+fn id_lines<W: Write>(out: &mut W, ids: impl IntoIterator<Item = usize>) -> fmt::Result {
     let ids: Vec<usize> = ids.into_iter().collect();
     for chunk in ids.chunks(8) {
         let line: Vec<String> = chunk.iter().map(|i| (i + 1).to_string()).collect();
@@ -188,7 +201,7 @@ fn id_lines(out: &mut String, ids: impl IntoIterator<Item = usize>) -> fmt::Resu
     Ok(())
 }
 
-fn surface(out: &mut String, name: &str, faces: &[Face]) -> fmt::Result {
+fn surface<W: Write>(out: &mut W, name: &str, faces: &[Face]) -> fmt::Result {
     writeln!(out, "*SURFACE, NAME={name}, TYPE=ELEMENT")?;
     for f in faces {
         writeln!(out, "{}, {}", f.element + 1, face_label(f.local))?;
@@ -208,8 +221,8 @@ fn node_set<'a>(mesh: &'a Mesh, name: &str) -> &'a [usize] {
         .map_or(&[], |nodes| nodes.as_slice())
 }
 
-fn interaction(
-    out: &mut String,
+fn interaction<W: Write>(
+    out: &mut W,
     name: &str,
     penalty_normal: f64,
     mu: f64,
@@ -228,7 +241,7 @@ fn interaction(
 
 /// `*NODE` (set `NALL`) and one `*ELEMENT` block of type `element` per body
 /// id present (`ELSET=BODY<id>`), numbers 1-based.
-pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) -> fmt::Result {
+pub fn write_mesh<W: Write>(o: &mut W, mesh: &Mesh, element: ElementType) -> fmt::Result {
     writeln!(o, "*NODE, NSET=NALL")?;
     for (i, p) in mesh.nodes.iter().enumerate() {
         writeln!(o, "{}, {:.12}, {:.12}, {:.12}", i + 1, p[0], p[1], p[2])?;
@@ -247,31 +260,31 @@ pub fn write_mesh(o: &mut String, mesh: &Mesh, element: ElementType) -> fmt::Res
 }
 
 /// Writes `ids` (0-based) as the 1-based data lines of `*NSET, NSET=name`.
-pub fn write_node_set(o: &mut String, name: &str, ids: &[usize]) -> fmt::Result {
+pub fn write_node_set<W: Write>(o: &mut W, name: &str, ids: &[usize]) -> fmt::Result {
     writeln!(o, "*NSET, NSET={name}")?;
     id_lines(o, ids.iter().copied())
 }
 
-/// The deck for `mesh` (an SPP mesh with its named sets) under `spp`.
-pub fn deck(mesh: &Mesh, spp: &SppParams, options: &DeckOptions, heading: &str) -> String {
-    text::build(|o| {
-        o.reserve(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
-        header(o, mesh, spp, heading)?;
-        write_mesh(o, mesh, options.element)?;
-        writeln!(o, "*ELSET, ELSET=EALL")?;
-        writeln!(o, "BODY0, BODY1")?;
-        sets(o, mesh, spp)?;
-        material(o, spp, options)?;
-        contact(o, spp)?;
-        step(o, spp, options)
-    })
-}
-
-/// `*HEADING` and the comment lines that say what the deck is.
-fn header(o: &mut String, mesh: &Mesh, spp: &SppParams, heading: &str) -> fmt::Result {
+/// The deck for `mesh` (an SPP mesh with its named sets) under `spp`, the
+/// comment lines `comment` after the heading.
+fn write_deck<W: Write>(
+    o: &mut W,
+    mesh: &Mesh,
+    spp: &SppParams,
+    options: &DeckOptions,
+    heading: &str,
+    comment: &str,
+) -> fmt::Result {
     let g = &spp.geometry;
+    let law = interface_law(spp);
+    let u_max = spp.u_max();
+    let (c10, d1) = (
+        0.5 * spp.shear_modulus,
+        2.0 / (spp.bulk_ratio * spp.shear_modulus),
+    );
     writeln!(o, "*HEADING")?;
     writeln!(o, "{heading}")?;
+    o.write_str(comment)?;
     writeln!(
         o,
         "** Written by spp {} (spp export-inp). Units: mm, N, MPa, s, t.",
@@ -293,11 +306,14 @@ fn header(o: &mut String, mesh: &Mesh, spp: &SppParams, heading: &str) -> fmt::R
         "** {} nodes, {} elements; deck numbers = spp numbers + 1",
         mesh.n_nodes(),
         mesh.n_elements()
-    )
-}
+    )?;
+
+    write_mesh(o, mesh, options.element)?;
+    writeln!(o, "*ELSET, ELSET=EALL")?;
+    writeln!(o, "BODY0, BODY1")?;
 
 /// The node sets of the boundary conditions and the contact surfaces.
-fn sets(o: &mut String, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
+fn sets<W: Write>(o: &mut W, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
     let driven = node_set(mesh, "top_driven");
     for (name, nodes) in [
         ("BOTTOM_FIXED", node_set(mesh, "bottom_fixed")),
@@ -331,13 +347,6 @@ fn sets(o: &mut String, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
     Ok(())
 }
 
-/// The neo-Hookean material (with its density for dynamics) on every
-/// element.
-fn material(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
-    let (c10, d1) = (
-        0.5 * spp.shear_modulus,
-        2.0 / (spp.bulk_ratio * spp.shear_modulus),
-    );
     writeln!(
         o,
         "** Compressible neo-Hooke: C10 = G/2, D1 = 2/K (G = {} MPa, K = {} G)",
@@ -350,13 +359,8 @@ fn material(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Resu
         writeln!(o, "*DENSITY")?;
         writeln!(o, "{:.6e}", spp.density)?;
     }
-    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")
-}
+    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")?;
 
-/// The interactions and contact pairs: the pillars, and with tip contact
-/// each tip against the opposite substrate.
-fn contact(o: &mut String, spp: &SppParams) -> fmt::Result {
-    let law = interface_law(spp);
     writeln!(
         o,
         "** Penalty = spp's {} E / s = {:.6e} MPa/mm (normal and stick slope); Coulomb mu = {}",
@@ -398,7 +402,7 @@ fn contact(o: &mut String, spp: &SppParams) -> fmt::Result {
 
 /// The loading and the step: the driver's ramp, the increments, the
 /// printed reactions and driver displacement.
-fn step(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
+fn step<W: Write>(o: &mut W, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
     let u_max = spp.u_max();
     let period = match options.procedure {
         Procedure::Static => 1.0,
@@ -420,8 +424,12 @@ fn step(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
     )?;
     writeln!(o, "*STEP, NLGEOM, INC=100000")?;
     match options.procedure {
-        Procedure::Static => writeln!(o, "*STATIC")?,
-        Procedure::Dynamic => writeln!(o, "*DYNAMIC")?,
+        Procedure::Static => {
+            writeln!(o, "*STATIC")?;
+        }
+        Procedure::Dynamic => {
+            writeln!(o, "*DYNAMIC")?;
+        }
     }
     writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}")?;
     writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE")?;
@@ -436,7 +444,8 @@ fn step(o: &mut String, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
         writeln!(o, "*NODE FILE, FREQUENCY=1")?;
         writeln!(o, "U")?;
     }
-    writeln!(o, "*END STEP")
+    writeln!(o, "*END STEP")?;
+    Ok(())
 }
 
 #[cfg(test)]
