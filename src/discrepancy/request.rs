@@ -10,10 +10,10 @@
 
 use super::model::{Effect, ModelPoint};
 use super::observed::{observe, Observed};
-use crate::queue_model::job_params;
-use super::workflow::Settings;
+use super::settings::Settings;
 use crate::measured::{Configuration, MeasuredRun};
 use crate::params::JobParams;
+use crate::queue_model::job_params;
 use serde::{Deserialize, Serialize};
 use spp_solver::mesh::SppGeometry;
 

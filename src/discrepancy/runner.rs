@@ -15,8 +15,8 @@
 
 use super::queue::{self, ClaimedWorkflow, Finished, WorkflowLease};
 use super::request::{Plan, RequestLimits, WorkflowRequest};
-use crate::queue_model::QueueModel;
 use super::{report, run as run_workflow, Settings};
+use crate::queue_model::QueueModel;
 use crate::worker::{self, PoolHandle};
 use anyhow::Context;
 use sqlx::SqlitePool;

@@ -405,7 +405,10 @@ mod tests {
         let h = History {
             columns: vec![col("u", vec![0.0, 0.5]), col("f", vec![1.0, f64::NAN])],
         };
-        assert_eq!(csv_rows(&h, 0..1, true), "u (mm),f (mm)\n0e0,1e0\n");
-        assert_eq!(csv_rows(&h, 1..2, false), "5e-1,NaN\n");
+        assert_eq!(
+            text::build(|o| csv_rows(o, &h, 0..1, true)),
+            "u (mm),f (mm)\n0e0,1e0\n"
+        );
+        assert_eq!(text::build(|o| csv_rows(o, &h, 1..2, false)), "5e-1,NaN\n");
     }
 }

@@ -36,6 +36,7 @@
 //! interfacial shear strength tau0; [`job_deck`] refuses such jobs.
 
 use crate::params::JobParams;
+use crate::text;
 use spp_solver::mesh::{spp_mesh, Face, Mesh, MeshError};
 use spp_solver::spp::setup::interface_law;
 use spp_solver::spp::SppParams;
@@ -175,10 +176,12 @@ pub fn write_job_deck<W: Write>(
         .trim_matches(|c| c == '{' || c == '}')
         .split(',')
         .collect();
-    let mut comment = String::new();
-    for chunk in fields.chunks(4) {
-        writeln!(comment, "** params: {}", chunk.join(", "))?;
-    }
+    let comment = text::build(|c| {
+        for chunk in fields.chunks(4) {
+            writeln!(c, "** params: {}", chunk.join(", "))?;
+        }
+        Ok(())
+    });
     write_deck(out, mesh, spp, options, &heading, &comment)
 }
 
@@ -186,9 +189,10 @@ pub fn write_job_deck<W: Write>(
 /// writes it with the job's material, contact, loading and `options`.
 pub fn job_deck(params: &JobParams, options: &DeckOptions) -> Result<String, ExportError> {
     let (mesh, spp) = job_model(params)?;
-    let mut text = String::with_capacity(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
-    write_job_deck(&mut text, params, &mesh, &spp, options).expect("writing to a String");
-    Ok(text)
+    Ok(text::build(|o| {
+        o.reserve(80 * (mesh.n_nodes() + mesh.n_elements()) + 4096);
+        write_job_deck(o, params, &mesh, &spp, options)
+    }))
 }
 
 /// Writes `ids` (0-based) as 1-based data lines of at most 8 entries.
@@ -265,6 +269,7 @@ pub fn write_node_set<W: Write>(o: &mut W, name: &str, ids: &[usize]) -> fmt::Re
     id_lines(o, ids.iter().copied())
 }
 
+/// The deck for `mesh` (an SPP mesh with its named sets) under `spp`.
 /// The deck for `mesh` (an SPP mesh with its named sets) under `spp`, the
 /// comment lines `comment` after the heading.
 fn write_deck<W: Write>(
@@ -275,13 +280,25 @@ fn write_deck<W: Write>(
     heading: &str,
     comment: &str,
 ) -> fmt::Result {
+    header(o, mesh, spp, heading, comment)?;
+    write_mesh(o, mesh, options.element)?;
+    writeln!(o, "*ELSET, ELSET=EALL")?;
+    writeln!(o, "BODY0, BODY1")?;
+    sets(o, mesh, spp)?;
+    material(o, spp, options)?;
+    contact(o, spp)?;
+    step(o, spp, options)
+}
+
+/// `*HEADING` and the comment lines that say what the deck is.
+fn header<W: Write>(
+    o: &mut W,
+    mesh: &Mesh,
+    spp: &SppParams,
+    heading: &str,
+    comment: &str,
+) -> fmt::Result {
     let g = &spp.geometry;
-    let law = interface_law(spp);
-    let u_max = spp.u_max();
-    let (c10, d1) = (
-        0.5 * spp.shear_modulus,
-        2.0 / (spp.bulk_ratio * spp.shear_modulus),
-    );
     writeln!(o, "*HEADING")?;
     writeln!(o, "{heading}")?;
     o.write_str(comment)?;
@@ -306,11 +323,8 @@ fn write_deck<W: Write>(
         "** {} nodes, {} elements; deck numbers = spp numbers + 1",
         mesh.n_nodes(),
         mesh.n_elements()
-    )?;
-
-    write_mesh(o, mesh, options.element)?;
-    writeln!(o, "*ELSET, ELSET=EALL")?;
-    writeln!(o, "BODY0, BODY1")?;
+    )
+}
 
 /// The node sets of the boundary conditions and the contact surfaces.
 fn sets<W: Write>(o: &mut W, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
@@ -347,6 +361,13 @@ fn sets<W: Write>(o: &mut W, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
     Ok(())
 }
 
+/// The neo-Hookean material (with its density for dynamics) on every
+/// element.
+fn material<W: Write>(o: &mut W, spp: &SppParams, options: &DeckOptions) -> fmt::Result {
+    let (c10, d1) = (
+        0.5 * spp.shear_modulus,
+        2.0 / (spp.bulk_ratio * spp.shear_modulus),
+    );
     writeln!(
         o,
         "** Compressible neo-Hooke: C10 = G/2, D1 = 2/K (G = {} MPa, K = {} G)",
@@ -359,8 +380,13 @@ fn sets<W: Write>(o: &mut W, mesh: &Mesh, spp: &SppParams) -> fmt::Result {
         writeln!(o, "*DENSITY")?;
         writeln!(o, "{:.6e}", spp.density)?;
     }
-    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")?;
+    writeln!(o, "*SOLID SECTION, ELSET=EALL, MATERIAL=PDMS")
+}
 
+/// The interactions and contact pairs: the pillars, and with tip contact
+/// each tip against the opposite substrate.
+fn contact<W: Write>(o: &mut W, spp: &SppParams) -> fmt::Result {
+    let law = interface_law(spp);
     writeln!(
         o,
         "** Penalty = spp's {} E / s = {:.6e} MPa/mm (normal and stick slope); Coulomb mu = {}",
@@ -424,12 +450,8 @@ fn step<W: Write>(o: &mut W, spp: &SppParams, options: &DeckOptions) -> fmt::Res
     )?;
     writeln!(o, "*STEP, NLGEOM, INC=100000")?;
     match options.procedure {
-        Procedure::Static => {
-            writeln!(o, "*STATIC")?;
-        }
-        Procedure::Dynamic => {
-            writeln!(o, "*DYNAMIC")?;
-        }
+        Procedure::Static => writeln!(o, "*STATIC")?,
+        Procedure::Dynamic => writeln!(o, "*DYNAMIC")?,
     }
     writeln!(o, "{dt0:.9e}, {period:.9e}, {dt_min:.9e}, {dt_max:.9e}")?;
     writeln!(o, "*BOUNDARY, AMPLITUDE=DRIVE")?;
@@ -444,8 +466,7 @@ fn step<W: Write>(o: &mut W, spp: &SppParams, options: &DeckOptions) -> fmt::Res
         writeln!(o, "*NODE FILE, FREQUENCY=1")?;
         writeln!(o, "U")?;
     }
-    writeln!(o, "*END STEP")?;
-    Ok(())
+    writeln!(o, "*END STEP")
 }
 
 #[cfg(test)]

@@ -41,7 +41,14 @@ pub async fn spawn_app_env(
     extra: &[&str],
     env: &[(&str, &Path)],
 ) -> TestApp {
-    spawn_with(Command::new(env!("CARGO_BIN_EXE_spp")), dir, cores, extra, env).await
+    spawn_with(
+        Command::new(env!("CARGO_BIN_EXE_spp")),
+        dir,
+        cores,
+        extra,
+        env,
+    )
+    .await
 }
 
 /// As [`spawn_app_in`], started with a soft open-file limit of `nofile`
