@@ -35,6 +35,7 @@ use axum::extract::{Request, State};
 use axum::http::{header, HeaderMap, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
+use futures_util::StreamExt;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
 use std::time::Duration;
@@ -203,7 +204,8 @@ fn check_content_type(headers: &HeaderMap) -> Result<(), ApiError> {
     }
 }
 
-/// Reads the whole body within the limits, into a new request.
+/// Reads the whole body within the limits, into a new request. A body
+/// over the limit is refused, its rest drained ([`super::limits::drain`]).
 async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
     let too_large = || {
         ApiError::new(
@@ -220,11 +222,32 @@ async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
         .get(header::CONTENT_LENGTH)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.parse::<u64>().ok());
+    let (parts, body) = req.into_parts();
+    let mut stream = body.into_data_stream();
     if declared.is_some_and(|n| n > g.body_limit as u64) {
+        if declared.is_some_and(|n| n <= super::limits::DRAIN_BYTES) {
+            super::limits::drain(stream).await;
+        }
         return Err(too_large());
     }
-    let (parts, body) = req.into_parts();
-    let bytes = match tokio::time::timeout(g.upload_timeout, to_bytes(body, g.body_limit)).await {
+    let read = async {
+        let mut bytes = Vec::new();
+        while let Some(chunk) = stream.next().await {
+            let chunk = chunk.map_err(|e| {
+                ApiError::new(
+                    StatusCode::BAD_REQUEST,
+                    "unreadable_body",
+                    format!("the request body could not be read: {e}"),
+                )
+            })?;
+            if bytes.len() + chunk.len() > g.body_limit {
+                return Err(too_large());
+            }
+            bytes.extend_from_slice(&chunk);
+        }
+        Ok(bytes)
+    };
+    let bytes = match tokio::time::timeout(g.upload_timeout, read).await {
         Err(_) => {
             return Err(ApiError::new(
                 StatusCode::REQUEST_TIMEOUT,
@@ -235,28 +258,15 @@ async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
                 ),
             ))
         }
-        Ok(Err(e)) if is_length_limit(&e) => return Err(too_large()),
         Ok(Err(e)) => {
-            return Err(ApiError::new(
-                StatusCode::BAD_REQUEST,
-                "unreadable_body",
-                format!("the request body could not be read: {e}"),
-            ))
+            if e.status == StatusCode::PAYLOAD_TOO_LARGE {
+                super::limits::drain(stream).await;
+            }
+            return Err(e);
         }
         Ok(Ok(b)) => b,
     };
     Ok(Request::from_parts(parts, Body::from(bytes)))
-}
-
-fn is_length_limit(e: &axum::Error) -> bool {
-    let mut source: Option<&(dyn std::error::Error + 'static)> = Some(e);
-    while let Some(s) = source {
-        if s.is::<http_body_util::LengthLimitError>() {
-            return true;
-        }
-        source = s.source();
-    }
-    false
 }
 
 /// The request checks of the module docs, in order: Host, Origin,

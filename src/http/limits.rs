@@ -21,6 +21,28 @@ const CHUNKS_IN_FLIGHT: usize = 4;
 /// sweep file takes.
 const RETRY_AFTER: u32 = 5;
 
+/// A request refused before its body was read whole has the rest read
+/// and dropped, up to [`DRAIN_BYTES`] within [`DRAIN_TIME`], so that a
+/// client still sending receives the answer (413, 409, 422) rather than a
+/// connection closed under it; a larger remainder closes the connection.
+pub const DRAIN_BYTES: u64 = 64 << 20;
+pub const DRAIN_TIME: Duration = Duration::from_secs(10);
+
+/// Reads and drops what is left of `stream` (see [`DRAIN_BYTES`]).
+pub async fn drain(mut stream: axum::body::BodyDataStream) {
+    use futures_util::StreamExt;
+    let mut n: u64 = 0;
+    let _ = tokio::time::timeout(DRAIN_TIME, async {
+        while let Some(Ok(chunk)) = stream.next().await {
+            n += chunk.len() as u64;
+            if n > DRAIN_BYTES {
+                break;
+            }
+        }
+    })
+    .await;
+}
+
 /// The permits of heavy downloads.
 #[derive(Clone, Debug)]
 pub struct HeavyDownloads {

@@ -144,9 +144,27 @@ pub async fn put_result(
     headers: HeaderMap,
     body: Body,
 ) -> Result<StatusCode, ApiError> {
+    let mut body = Some(body);
+    let outcome = store_result(&api, &id, query, &headers, &mut body).await;
+    if let (Err(_), Some(unread)) = (&outcome, body.take()) {
+        super::limits::drain(unread.into_data_stream()).await;
+    }
+    outcome
+}
+
+/// The upload's steps: the query, the lease, one upload per job at a
+/// time, the file streamed to disk with its digest, checked and stored.
+/// `body` is taken when its reading starts.
+async fn store_result(
+    api: &WorkerApi,
+    id: &str,
+    query: Result<Query<ResultQuery>, QueryRejection>,
+    headers: &HeaderMap,
+    body: &mut Option<Body>,
+) -> Result<StatusCode, ApiError> {
     let Query(q) = query.map_err(|e| bad("bad_query", e.body_text()))?;
     check(&q)?;
-    let lease = lease(&id, q.worker.clone(), q.attempt)?;
+    let lease = lease(id, q.worker.clone(), q.attempt)?;
     let limit = api.settings.max_upload_bytes;
     let declared = headers
         .get(header::CONTENT_LENGTH)
@@ -169,6 +187,7 @@ pub async fn put_result(
         path: api.settings.results_dir().join(format!("{file}.partial")),
         keep: false,
     };
+    let body = body.take().expect("the body is read once");
     let (digest, bytes) = match receive(body, &partial.path, limit).await {
         Ok(r) => r,
         Err(e) => {

@@ -271,6 +271,7 @@ async fn a_lease_that_lapsed_or_was_cancelled_gets_409_and_changes_nothing() {
     let r = app
         .client
         .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .json(&json!({}))
         .send()
         .await
         .unwrap();
@@ -673,6 +674,7 @@ async fn a_lease_lost_while_the_file_arrives_stores_nothing() {
     let r = app
         .client
         .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .json(&json!({}))
         .send()
         .await
         .unwrap();

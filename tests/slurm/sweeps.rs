@@ -158,6 +158,7 @@ async fn cancelling_a_sweep_cancels_the_slurm_tasks_working_on_it() {
     let r = app
         .client
         .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
+        .json(&json!({}))
         .send()
         .await
         .unwrap();
