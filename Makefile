@@ -1,5 +1,5 @@
 # The two entry points of README.md; both run scripts/setup.sh first.
-.PHONY: run test setup lint bench
+.PHONY: run test check setup lint bench
 
 setup:
 	@scripts/setup.sh
@@ -13,10 +13,18 @@ run: setup
 test: setup lint
 	scripts/run-tests.sh
 
+# The quick loop while working (a few minutes warm): lint, every unit
+# test, the API and the verification binaries; `make test` runs the rest
+# (the SPP acceptance runs, the discrepancy workflow, the Slurm cluster).
+check: lint
+	cargo test --workspace --lib --bins --test api --test verification
+
 lint:
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	scripts/check-solver-purity.sh
+	scripts/check-import-cycles.py src/lib.rs src/main.rs
+	scripts/check-function-length.py src/lib.rs src/main.rs solver/src/lib.rs
 
 # Benchmarks of BENCHMARKS.md (release build, not part of the tests).
 bench: setup
