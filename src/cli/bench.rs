@@ -6,7 +6,7 @@
 use super::geometry::GeometryArgs;
 use clap::Args;
 use spp_solver::element::solid::Formulation;
-use spp_solver::linalg::{LinearSolver, SparseCholesky, SparseLu, SymmetricLu};
+use spp_solver::linalg::{CscMatrix, LinearSolver, SparseCholesky, SparseLu, SymmetricLu};
 use spp_solver::material::NeoHooke;
 use spp_solver::mesh::spp_mesh;
 use spp_solver::nonlinear::IncrementalSystem;
@@ -127,46 +127,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         )
         .expect("SPD")
     });
-    // The LU: symbolic analysis with a fresh COLAMD ordering, and of a new
-    // pattern of the same size (as contact makes) reusing that ordering;
-    // numeric factorization in f64 and in f32 (the GMRES preconditioner of
-    // the SPP runs) and the f32 solve.
-    let lu_times = if args.lu {
-        let mut lu = SparseLu::new(args.threads);
-        let (symbolic, _) = time(1, || lu.analyze(&k.pattern).unwrap());
-        let (numeric, _) = time(args.repeat, || lu.factorize(&k).unwrap());
-        let again = std::sync::Arc::new((*k.pattern).clone());
-        let (reused, _) = time(1, || lu.analyze(&again).unwrap());
-        let mut lu32 = SparseLu::single_precision(args.threads);
-        lu32.analyze(&k.pattern)?;
-        let (numeric32, _) = time(args.repeat, || lu32.factorize(&k).unwrap());
-        let mut y = r.clone();
-        let (solve32, _) = time(args.repeat.max(5), || {
-            y.copy_from_slice(&r);
-            lu32.solve_in_place(&mut y).unwrap()
-        });
-        let mut sym_lu = SymmetricLu::new(args.threads);
-        let (sym_symbolic, _) = time(1, || sym_lu.analyze(&k.pattern).unwrap());
-        let (sym_numeric, _) = time(args.repeat, || sym_lu.factorize(&k).unwrap());
-        let mut z = r.clone();
-        let (sym_solve, _) = time(args.repeat.max(5), || {
-            z.copy_from_slice(&r);
-            sym_lu.solve_in_place(&mut z).unwrap()
-        });
-        let diff = z
-            .iter()
-            .zip(&y)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-            / y.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
-        Some((
-            [symbolic, reused, numeric, numeric32, solve32],
-            [sym_symbolic, sym_numeric, sym_solve],
-            (sym_lu.factor_entries(), diff),
-        ))
-    } else {
-        None
-    };
+    let lu_times = args.lu.then(|| lu_timings(args, &k, &r)).transpose()?;
 
     let iteration = t_assembly + t_factor + t_solve;
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -195,29 +156,86 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         ms(t_solve)
     );
     println!("faer Llt (high-level){:9.1} ms", ms(t_faer));
-    if let Some(([symbolic, reused, numeric, numeric32, solve32], sym, (entries, diff))) = lu_times
-    {
-        println!(
-            "symbolic LU          {:9.1} ms (COLAMD; {:.1} ms reusing the ordering)",
-            ms(symbolic),
-            ms(reused)
-        );
-        println!("numeric LU           {:9.1} ms", ms(numeric));
-        println!(
-            "numeric LU in f32    {:9.1} ms (solve {:.2} ms)",
-            ms(numeric32),
-            ms(solve32)
-        );
-        println!(
-            "symmetric-structure LU (f32, no row exchanges): symbolic {:.1} ms, numeric {:.1} ms, solve {:.2} ms; {entries} factor entries; max difference from the f32 LU's solution {diff:.1e} (relative)",
-            ms(sym[0]),
-            ms(sym[1]),
-            ms(sym[2])
-        );
+    if let Some(lu) = &lu_times {
+        print_lu(lu);
     }
     println!("one Newton iteration {:9.1} ms", ms(iteration));
     if let Some(mib) = peak_memory_mib() {
         println!("peak memory          {mib:9.0} MiB");
     }
     Ok(())
+}
+
+/// The LU timings of [`bench`] (`--lu`): faer's LU (symbolic, symbolic
+/// reusing the ordering, numeric f64, numeric f32, f32 solve) and the
+/// project's symmetric-structure LU (symbolic, numeric, solve).
+struct LuTimes {
+    faer: [Duration; 5],
+    symmetric: [Duration; 3],
+    factor_entries: usize,
+    /// Largest difference of the two f32 solutions, relative.
+    difference: f64,
+}
+
+// The LU: symbolic analysis with a fresh COLAMD ordering, and of a new
+// pattern of the same size (as contact makes) reusing that ordering;
+// numeric factorization in f64 and in f32 (the GMRES preconditioner of
+// the SPP runs) and the f32 solve.
+fn lu_timings(args: &BenchArgs, k: &CscMatrix, r: &[f64]) -> anyhow::Result<LuTimes> {
+    let mut lu = SparseLu::new(args.threads);
+    let (symbolic, _) = time(1, || lu.analyze(&k.pattern).unwrap());
+    let (numeric, _) = time(args.repeat, || lu.factorize(k).unwrap());
+    let again = std::sync::Arc::new((*k.pattern).clone());
+    let (reused, _) = time(1, || lu.analyze(&again).unwrap());
+    let mut lu32 = SparseLu::single_precision(args.threads);
+    lu32.analyze(&k.pattern)?;
+    let (numeric32, _) = time(args.repeat, || lu32.factorize(k).unwrap());
+    let mut y = r.to_vec();
+    let (solve32, _) = time(args.repeat.max(5), || {
+        y.copy_from_slice(r);
+        lu32.solve_in_place(&mut y).unwrap()
+    });
+    let mut sym_lu = SymmetricLu::new(args.threads);
+    let (sym_symbolic, _) = time(1, || sym_lu.analyze(&k.pattern).unwrap());
+    let (sym_numeric, _) = time(args.repeat, || sym_lu.factorize(k).unwrap());
+    let mut z = r.to_vec();
+    let (sym_solve, _) = time(args.repeat.max(5), || {
+        z.copy_from_slice(r);
+        sym_lu.solve_in_place(&mut z).unwrap()
+    });
+    let diff = z
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / y.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
+    Ok(LuTimes {
+        faer: [symbolic, reused, numeric, numeric32, solve32],
+        symmetric: [sym_symbolic, sym_numeric, sym_solve],
+        factor_entries: sym_lu.factor_entries(),
+        difference: diff,
+    })
+}
+
+fn print_lu(lu: &LuTimes) {
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let [symbolic, reused, numeric, numeric32, solve32] = lu.faer;
+    let (sym, entries, diff) = (lu.symmetric, lu.factor_entries, lu.difference);
+    println!(
+        "symbolic LU          {:9.1} ms (COLAMD; {:.1} ms reusing the ordering)",
+        ms(symbolic),
+        ms(reused)
+    );
+    println!("numeric LU           {:9.1} ms", ms(numeric));
+    println!(
+        "numeric LU in f32    {:9.1} ms (solve {:.2} ms)",
+        ms(numeric32),
+        ms(solve32)
+    );
+    println!(
+        "symmetric-structure LU (f32, no row exchanges): symbolic {:.1} ms, numeric {:.1} ms, solve {:.2} ms; {entries} factor entries; max difference from the f32 LU's solution {diff:.1e} (relative)",
+        ms(sym[0]),
+        ms(sym[1]),
+        ms(sym[2])
+    );
 }

@@ -33,7 +33,7 @@
 use super::candidates::{candidate, CandidateGrid, CandidateRuns};
 use super::fit::{fit_parameters, fit_parameters_base, fit_surface, requests, Fit};
 use super::locate::locate;
-use super::misfit::total;
+use super::misfit::{total, Misfit};
 use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
 use super::observed::Observed;
 use super::report::{Candidate, ConfigReport, Report};
@@ -55,6 +55,51 @@ fn unscaled(obs: &[Observed], sims: &[SimCurve]) -> anyhow::Result<Prediction> {
         .collect()
 }
 
+/// The calibrated baseline: its mu nodes (refined), the nodes and curves
+/// there, the surface over them and its fit.
+struct Baseline {
+    mu_nodes: Vec<f64>,
+    nodes: Vec<Node>,
+    sims: Vec<Vec<SimCurve>>,
+    surface: Surface,
+    fit: Fit,
+    refinement_notes: Vec<String>,
+}
+
+/// The screened and completed candidates: one report each, in
+/// `Effect::ALL` order, and the fits of those evaluated.
+struct Candidates {
+    candidates: Vec<Candidate>,
+    fitted: BTreeMap<Effect, (Fit, Surface)>,
+}
+
+/// The confirmation runs' predictions and misfits, before and after, and
+/// the verdict they leave.
+struct Confirmed {
+    verdict: Option<Effect>,
+    verdict_note: String,
+    before_pred: Prediction,
+    after_pred: Prediction,
+    before: Vec<Misfit>,
+    after: Vec<Misfit>,
+}
+
+/// The baseline's model point at (mu, G).
+fn at(settings: &Settings, mu: f64, g: f64) -> ModelPoint {
+    ModelPoint {
+        adhesion_range: settings.adhesion_range,
+        ..ModelPoint::baseline(mu, g)
+    }
+}
+
+fn surface_of(mu: &[f64], nodes: &[Node]) -> Surface {
+    Surface {
+        mu: mu.to_vec(),
+        p: vec![0.0],
+        nodes: nodes.iter().map(|n| vec![n.clone()]).collect(),
+    }
+}
+
 /// Runs the workflow on `obs`: calibration runs with `calibration`,
 /// the final comparison with `confirmation`.
 pub fn run(
@@ -65,14 +110,92 @@ pub fn run(
 ) -> anyhow::Result<Report> {
     anyhow::ensure!(!obs.is_empty(), "no measured runs");
     let g_ref = settings.reference_shear_modulus;
-    let nc = obs.len();
-    let at = |mu: f64, g: f64| ModelPoint {
-        adhesion_range: settings.adhesion_range,
-        ..ModelPoint::baseline(mu, g)
+    // (a) Calibrate.
+    let baseline = calibrate_baseline(obs, settings, calibration)?;
+    let own_mu = own_best_mu(obs, &baseline);
+    // (b) Locate.
+    calibration.progress(0.3, "locating the disagreement");
+    let base = &baseline.fit;
+    let own_pred: Prediction = (0..obs.len())
+        .map(|c| baseline.surface.predict(own_mu[c].0, 0.0).swap_remove(c))
+        .collect();
+    let locate = locate(obs, &base.prediction, &base.per_config, &own_mu, &own_pred);
+    // (c) Candidates.
+    let base_gap = base.misfit.gap();
+    let noise_gap = total(&obs.iter().map(Observed::noise_misfit).collect::<Vec<_>>()).gap();
+    let above_noise = base_gap > settings.noise_factor * noise_gap;
+    let clear = |c: &Candidate| {
+        c.delta_bic > settings.evidence_bic
+            && c.gap_ratio <= 1.0 - settings.min_gap_reduction
+            && above_noise
     };
-    // (a) Baseline nodes: every mu node for every configuration.
+    let found = fit_candidates(obs, settings, calibration, &baseline, &clear)?;
+    // Verdict: the best Delta BIC, if its evidence is clear.
+    let mut order: Vec<usize> = (0..found.candidates.len()).collect();
+    order.sort_by(|&a, &b| {
+        found.candidates[b]
+            .delta_bic
+            .total_cmp(&found.candidates[a].delta_bic)
+    });
+    let ranking: Vec<Candidate> = order.iter().map(|&i| found.candidates[i].clone()).collect();
+    let verdict = ranking.first().filter(|c| clear(c)).map(|c| c.effect);
+    // (d) Confirm.
+    let mut confirmed = confirm(
+        obs,
+        settings,
+        calibration,
+        confirmation,
+        base,
+        &found,
+        verdict,
+    )?;
+    if !above_noise {
+        confirmed.verdict_note = format!(
+            "the baseline fits to the noise: its gap {base_gap:.4} is within {} times the \
+             {noise_gap:.4} that the measurement noise alone leaves, so no effect is named",
+            settings.noise_factor
+        );
+    }
+    reject_unconfirmed(settings, &mut confirmed);
+    let phases_after = phase_residuals(obs, &confirmed.after_pred);
+    let mut parameters = fit_parameters_base(base, g_ref);
+    if let Some(e) = confirmed.verdict {
+        parameters = fit_parameters(e, &found.fitted[&e].0, g_ref);
+    }
+    let configurations = config_reports(obs, base, &own_mu, &locate, &phases_after, &confirmed);
+    calibration.progress(1.0, "done");
+    Ok(Report {
+        verdict: confirmed.verdict.map_or("none", Effect::name).to_string(),
+        ranking,
+        parameters,
+        baseline_parameters: fit_parameters_base(base, g_ref),
+        gap_before: total(&confirmed.before).gap(),
+        gap_after: total(&confirmed.after).gap(),
+        calibrated_gap: base_gap,
+        noise_gap,
+        verdict_note: confirmed.verdict_note,
+        baseline_refinements: baseline.refinement_notes,
+        locate,
+        configurations,
+        settings: format!("{settings:?}"),
+    })
+}
+
+/// Step a: the baseline nodes, every mu node for every configuration, then
+/// the refinement at the optimum.
+fn calibrate_baseline(
+    obs: &[Observed],
+    settings: &Settings,
+    calibration: &mut dyn ForceModel,
+) -> anyhow::Result<Baseline> {
+    let g_ref = settings.reference_shear_modulus;
+    let nc = obs.len();
     calibration.progress(0.0, "baseline: simulating the mu nodes");
-    let base_points: Vec<ModelPoint> = settings.mu_nodes.iter().map(|&mu| at(mu, g_ref)).collect();
+    let base_points: Vec<ModelPoint> = settings
+        .mu_nodes
+        .iter()
+        .map(|&mu| at(settings, mu, g_ref))
+        .collect();
     let sims = calibration.evaluate(&requests(obs, &base_points, |_| true))?;
     let mut mu_nodes = settings.mu_nodes.clone();
     let mut base_sims: Vec<Vec<SimCurve>> = sims.chunks(nc).map(<[SimCurve]>::to_vec).collect();
@@ -80,11 +203,6 @@ pub fn run(
     for chunk in &base_sims {
         base_nodes.push(Node::new(obs, chunk)?);
     }
-    let surface_of = |mu: &[f64], nodes: &[Node]| Surface {
-        mu: mu.to_vec(),
-        p: vec![0.0],
-        nodes: nodes.iter().map(|n| vec![n.clone()]).collect(),
-    };
     let mut baseline = surface_of(&mu_nodes, &base_nodes);
     let mut base = fit_surface(obs, &baseline, 2);
     // Refinement: the forces need not be smooth in mu (the coarse runs can
@@ -104,7 +222,7 @@ pub fn run(
         }
         calibration.progress(0.15, &format!("baseline: refining at mu = {mu:.4}"));
         let interpolated = baseline.misfit(obs, mu, 0.0).gap();
-        let sims = calibration.evaluate(&requests(obs, &[at(mu, g_ref)], |_| true))?;
+        let sims = calibration.evaluate(&requests(obs, &[at(settings, mu, g_ref)], |_| true))?;
         let node = Node::new(obs, &sims)?;
         let simulated = total(&misfits(obs, &node.prediction())).gap();
         refinement_notes.push(format!(
@@ -120,44 +238,56 @@ pub fn run(
             break;
         }
     }
-    // Each configuration's own best mu at the calibrated G.
-    let own_mu: Vec<(f64, f64)> = (0..nc)
+    Ok(Baseline {
+        mu_nodes,
+        nodes: base_nodes,
+        sims: base_sims,
+        surface: baseline,
+        fit: base,
+        refinement_notes,
+    })
+}
+
+/// Each configuration's own best mu at the calibrated G, with its standard
+/// error from the curvature of that run's SSE.
+fn own_best_mu(obs: &[Observed], baseline: &Baseline) -> Vec<(f64, f64)> {
+    let (surface, mu_nodes) = (&baseline.surface, &baseline.mu_nodes);
+    (0..obs.len())
         .map(|c| {
             let one = |mu: f64| {
-                let pred = baseline.predict(mu, 0.0);
+                let pred = surface.predict(mu, 0.0);
                 misfits(&obs[c..=c], &pred[c..=c])[0].sse
             };
-            let (mu, _, _) = baseline.minimise(|mu, _| one(mu));
-            // Its standard error from the curvature of this run's SSE.
+            let (mu, _, _) = surface.minimise(|mu, _| one(mu));
             let h = 0.01 * (mu_nodes[mu_nodes.len() - 1] - mu_nodes[0]);
             let curv = (one(mu + h) - 2.0 * one(mu) + one(mu - h)) / (h * h);
-            let m = misfits(&obs[c..=c], &baseline.predict(mu, 0.0)[c..=c])[0];
+            let m = misfits(&obs[c..=c], &surface.predict(mu, 0.0)[c..=c])[0];
             let se = (2.0 * m.sse / (m.n.saturating_sub(1)).max(1) as f64 / curv).sqrt();
             (mu, se)
         })
-        .collect();
-    // (b) Locate.
-    calibration.progress(0.3, "locating the disagreement");
-    let base_pred = &base.prediction;
-    let own_pred: Prediction = (0..nc)
-        .map(|c| baseline.predict(own_mu[c].0, 0.0).swap_remove(c))
-        .collect();
-    let locate = locate(obs, base_pred, &base.per_config, &own_mu, &own_pred);
-    // (c) Candidates, in two rounds. Screen: every candidate on its
-    // screening values only (module docs), all runs in one batch. Complete:
-    // the best screened candidate, if its evidence is already clear, gets
-    // its remaining values and is refitted. Both rounds use the mu nodes of
-    // `candidate_mu_indices`.
+        .collect()
+}
+
+/// Step c, in two rounds. Screen: every candidate on its screening values
+/// only (module docs), all runs in one batch. Complete: the best screened
+/// candidate, if its evidence is already `clear`, gets its remaining values
+/// and is refitted. Both rounds use the mu nodes of `candidate_mu_indices`.
+fn fit_candidates(
+    obs: &[Observed],
+    settings: &Settings,
+    calibration: &mut dyn ForceModel,
+    baseline: &Baseline,
+    clear: &dyn Fn(&Candidate) -> bool,
+) -> anyhow::Result<Candidates> {
+    let g_ref = settings.reference_shear_modulus;
+    let base_pred = &baseline.fit.prediction;
     calibration.progress(0.35, "candidates: screening");
-    let cand = CandidateGrid::new(settings, &mu_nodes, &base_nodes, &base_sims);
-    let base_gap = base.misfit.gap();
-    let noise_gap = total(&obs.iter().map(Observed::noise_misfit).collect::<Vec<_>>()).gap();
-    let above_noise = base_gap > settings.noise_factor * noise_gap;
-    let clear = |c: &Candidate| {
-        c.delta_bic > settings.evidence_bic
-            && c.gap_ratio <= 1.0 - settings.min_gap_reduction
-            && above_noise
-    };
+    let cand = CandidateGrid::new(
+        settings,
+        &baseline.mu_nodes,
+        &baseline.nodes,
+        &baseline.sims,
+    );
     let mut runs: Vec<CandidateRuns> = Effect::ALL.iter().map(|&e| CandidateRuns::new(e)).collect();
     let screen: Vec<Vec<f64>> = Effect::ALL
         .iter()
@@ -169,14 +299,16 @@ pub fn run(
         .map(|(r, v)| cand.requests(obs, settings, r.effect, v))
         .collect();
     let outcomes = calibration.evaluate_many(&lists);
-    let mut candidates = Vec::new();
-    let mut fitted: BTreeMap<Effect, (Fit, Surface)> = BTreeMap::new();
+    let mut found = Candidates {
+        candidates: Vec::new(),
+        fitted: BTreeMap::new(),
+    };
     for ((r, values), (reqs, outcome)) in
         runs.iter_mut().zip(&screen).zip(lists.iter().zip(outcomes))
     {
         let effect = r.effect;
         if reqs.is_empty() {
-            candidates.push(Candidate::not_applicable(
+            found.candidates.push(Candidate::not_applicable(
                 effect,
                 format!(
                     "no configuration has l_z above {}: the tips cannot reach the opposite \
@@ -189,7 +321,7 @@ pub fn run(
         match outcome {
             Ok(curves) => r.add(obs, settings, &cand, values, curves),
             Err(e) => {
-                candidates.push(Candidate::not_applicable(
+                found.candidates.push(Candidate::not_applicable(
                     effect,
                     format!("not evaluated: its simulations failed: {e:#}"),
                 ));
@@ -197,135 +329,167 @@ pub fn run(
             }
         }
         let (fit, surface) = r.fit(obs, &cand)?;
-        candidates.push(candidate(obs, effect, &fit, &surface, base_pred, g_ref));
-        fitted.insert(effect, (fit, surface));
+        found
+            .candidates
+            .push(candidate(obs, effect, &fit, &surface, base_pred, g_ref));
+        found.fitted.insert(effect, (fit, surface));
     }
-    // Complete the best screened candidate.
+    complete_best(
+        obs,
+        settings,
+        calibration,
+        &cand,
+        &mut runs,
+        &screen,
+        &mut found,
+        clear,
+        base_pred,
+    )?;
+    Ok(found)
+}
+
+/// Completes the best screened candidate, if its evidence is `clear`: its
+/// remaining values, simulated, and the candidate refitted.
+#[allow(clippy::too_many_arguments)]
+fn complete_best(
+    obs: &[Observed],
+    settings: &Settings,
+    calibration: &mut dyn ForceModel,
+    cand: &CandidateGrid,
+    runs: &mut [CandidateRuns],
+    screen: &[Vec<f64>],
+    found: &mut Candidates,
+    clear: &dyn Fn(&Candidate) -> bool,
+    base_pred: &Prediction,
+) -> anyhow::Result<()> {
+    let g_ref = settings.reference_shear_modulus;
+    let candidates = &mut found.candidates;
     let best = (0..candidates.len())
         .max_by(|&a, &b| candidates[a].delta_bic.total_cmp(&candidates[b].delta_bic));
-    if let Some(b) = best.filter(|&b| clear(&candidates[b])) {
-        let effect = candidates[b].effect;
-        let k = Effect::ALL
-            .iter()
-            .position(|&e| e == effect)
-            .expect("one of ALL");
-        let rest: Vec<f64> = settings
-            .candidate_values(effect, false)
-            .into_iter()
-            .filter(|v| !screen[k].contains(v))
-            .collect();
-        if !rest.is_empty() {
-            calibration.progress(0.6, &format!("candidates: completing {}", effect.name()));
-            let reqs = cand.requests(obs, settings, effect, &rest);
-            let r = &mut runs[k];
-            match calibration.evaluate(&reqs) {
-                Ok(curves) => {
-                    r.add(obs, settings, &cand, &rest, curves);
-                    let (fit, surface) = r.fit(obs, &cand)?;
-                    candidates[b] = candidate(obs, effect, &fit, &surface, base_pred, g_ref);
-                    fitted.insert(effect, (fit, surface));
-                }
-                Err(e) => {
-                    candidates[b].note = format!(
-                        "{}; its remaining values {rest:?} were not evaluated: their \
-                         simulations failed: {e:#}",
-                        candidates[b].note
-                    );
-                }
-            }
+    let Some(b) = best.filter(|&b| clear(&candidates[b])) else {
+        return Ok(());
+    };
+    let effect = candidates[b].effect;
+    let k = Effect::ALL
+        .iter()
+        .position(|&e| e == effect)
+        .expect("one of ALL");
+    let rest: Vec<f64> = settings
+        .candidate_values(effect, false)
+        .into_iter()
+        .filter(|v| !screen[k].contains(v))
+        .collect();
+    if rest.is_empty() {
+        return Ok(());
+    }
+    calibration.progress(0.6, &format!("candidates: completing {}", effect.name()));
+    let reqs = cand.requests(obs, settings, effect, &rest);
+    let r = &mut runs[k];
+    match calibration.evaluate(&reqs) {
+        Ok(curves) => {
+            r.add(obs, settings, cand, &rest, curves);
+            let (fit, surface) = r.fit(obs, cand)?;
+            candidates[b] = candidate(obs, effect, &fit, &surface, base_pred, g_ref);
+            found.fitted.insert(effect, (fit, surface));
+        }
+        Err(e) => {
+            candidates[b].note = format!(
+                "{}; its remaining values {rest:?} were not evaluated: their \
+                 simulations failed: {e:#}",
+                candidates[b].note
+            );
         }
     }
-    // Verdict: the best Delta BIC, if its evidence is clear.
-    let mut order: Vec<usize> = (0..candidates.len()).collect();
-    order.sort_by(|&a, &b| candidates[b].delta_bic.total_cmp(&candidates[a].delta_bic));
-    let ranking: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
-    let verdict = ranking.first().filter(|c| clear(c)).map(|c| c.effect);
-    // (d) Confirmation runs at the fitted values.
+    Ok(())
+}
+
+/// Step d: the baseline and the named model at the fitted values with the
+/// confirmation model.
+fn confirm(
+    obs: &[Observed],
+    settings: &Settings,
+    calibration: &mut dyn ForceModel,
+    confirmation: &mut dyn ForceModel,
+    base: &Fit,
+    found: &Candidates,
+    verdict: Option<Effect>,
+) -> anyhow::Result<Confirmed> {
+    let g_ref = settings.reference_shear_modulus;
+    let nc = obs.len();
     calibration.progress(0.8, "confirming at the final mesh");
-    let base_point = at(base.mu, base.scale * g_ref);
+    let base_point = at(settings, base.mu, base.scale * g_ref);
     let improved_point = verdict.map(|e| {
-        let (f, _) = &fitted[&e];
-        at(f.mu, f.scale * g_ref).with(e, f.scale * f.p)
+        let (f, _) = &found.fitted[&e];
+        at(settings, f.mu, f.scale * g_ref).with(e, f.scale * f.p)
     });
-    let mut confirm = requests(obs, &[base_point], |_| true);
+    let mut runs = requests(obs, &[base_point], |_| true);
     if let Some(p) = improved_point {
-        confirm.extend(requests(obs, &[p], |_| true));
+        runs.extend(requests(obs, &[p], |_| true));
     }
-    let sims = confirmation.evaluate(&confirm)?;
+    let sims = confirmation.evaluate(&runs)?;
     let before_pred = unscaled(obs, &sims[..nc])?;
     let after_pred = match improved_point {
         Some(_) => unscaled(obs, &sims[nc..])?,
         None => before_pred.clone(),
     };
-    let before = misfits(obs, &before_pred);
-    let mut after = misfits(obs, &after_pred);
-    let mut after_pred = after_pred;
-    // The named effect must also shrink the simulated gap clearly; an
-    // improvement seen only through the interpolation is not evidence.
-    let mut verdict = verdict;
-    let mut verdict_note = String::new();
-    if !above_noise {
-        verdict_note = format!(
-            "the baseline fits to the noise: its gap {base_gap:.4} is within {} times the \
-             {noise_gap:.4} that the measurement noise alone leaves, so no effect is named",
-            settings.noise_factor
+    Ok(Confirmed {
+        verdict,
+        verdict_note: String::new(),
+        before: misfits(obs, &before_pred),
+        after: misfits(obs, &after_pred),
+        before_pred,
+        after_pred,
+    })
+}
+
+/// The named effect must also shrink the simulated gap clearly; an
+/// improvement seen only through the interpolation is not evidence.
+fn reject_unconfirmed(settings: &Settings, c: &mut Confirmed) {
+    let Some(e) = c.verdict else {
+        return;
+    };
+    let (b, a) = (total(&c.before).gap(), total(&c.after).gap());
+    if a > (1.0 - settings.min_gap_reduction) * b {
+        c.verdict_note = format!(
+            "{} looked better on the interpolated nodes, but its confirmation runs gave a \
+             gap of {a:.4} against the baseline's {b:.4}: not confirmed",
+            e.name()
         );
+        c.verdict = None;
+        c.after = c.before.clone();
+        c.after_pred = c.before_pred.clone();
     }
-    if let Some(e) = verdict {
-        let (b, a) = (total(&before).gap(), total(&after).gap());
-        if a > (1.0 - settings.min_gap_reduction) * b {
-            verdict_note = format!(
-                "{} looked better on the interpolated nodes, but its confirmation runs gave a \
-                 gap of {a:.4} against the baseline's {b:.4}: not confirmed",
-                e.name()
-            );
-            verdict = None;
-            after = before.clone();
-            after_pred = before_pred.clone();
-        }
-    }
-    let phases_after = phase_residuals(obs, &after_pred);
-    let mut parameters = fit_parameters_base(&base, g_ref);
-    if let Some(e) = verdict {
-        parameters = fit_parameters(e, &fitted[&e].0, g_ref);
-    }
-    let configurations = obs
-        .iter()
+}
+
+/// The report's rows, one per configuration.
+fn config_reports(
+    obs: &[Observed],
+    base: &Fit,
+    own_mu: &[(f64, f64)],
+    locate: &super::report::Locate,
+    phases_after: &[[Option<f64>; 4]],
+    c: &Confirmed,
+) -> Vec<ConfigReport> {
+    obs.iter()
         .enumerate()
-        .map(|(c, o)| ConfigReport {
+        .map(|(k, o)| ConfigReport {
             name: o.name.clone(),
             lx: o.config.lx,
             hc: o.config.hc,
             lz: o.config.lz(),
-            best_mu: own_mu[c].0,
-            best_mu_se: own_mu[c].1,
-            gap_before: before[c].gap(),
-            gap_after: after[c].gap(),
-            calibrated_gap: base.per_config[c].gap(),
-            phase_residuals_before: locate.phases[c],
-            phase_residuals_after: phases_after[c],
+            best_mu: own_mu[k].0,
+            best_mu_se: own_mu[k].1,
+            gap_before: c.before[k].gap(),
+            gap_after: c.after[k].gap(),
+            calibrated_gap: base.per_config[k].gap(),
+            phase_residuals_before: locate.phases[k],
+            phase_residuals_after: phases_after[k],
             peak_reached: o.peak_reached,
             masked_jumps: o.curve.jumps.len(),
             grid: o.grid.clone(),
             measured: (o.curve.shear.clone(), o.curve.normal.clone()),
-            baseline: before_pred[c].clone(),
-            improved: after_pred[c].clone(),
+            baseline: c.before_pred[k].clone(),
+            improved: c.after_pred[k].clone(),
         })
-        .collect();
-    calibration.progress(1.0, "done");
-    Ok(Report {
-        verdict: verdict.map_or("none", Effect::name).to_string(),
-        ranking,
-        parameters,
-        baseline_parameters: fit_parameters_base(&base, g_ref),
-        gap_before: total(&before).gap(),
-        gap_after: total(&after).gap(),
-        calibrated_gap: base_gap,
-        noise_gap,
-        verdict_note,
-        baseline_refinements: refinement_notes,
-        locate,
-        configurations,
-        settings: format!("{settings:?}"),
-    })
+        .collect()
 }

@@ -322,34 +322,19 @@ pub fn reexpress_history(
 /// [`assign`] gives it its new facet.
 pub const ASSIGNED_EDGE_TOLERANCE: f64 = 1.0;
 
-/// Kernels for all slave points against a FIXED master-facet assignment
-/// (from [`assign`]): within an increment the facet of each point stays the
-/// same, so the residual is a smooth function of the positions and Newton
-/// converges; the caller re-assigns after convergence and iterates if the
-/// assignment changed (an active-set loop). With a segment `plan` (from
-/// [`plan_segments`], empty for Gauss points) the planned slave facets are
-/// cut against their candidate master facets at the current positions and
-/// their forces come from the segment points; their Gauss points are
-/// evaluated for the history and the outputs only (not assembled).
-pub fn evaluate_assigned(
+/// The first half of [`evaluate_assigned`]: every slave point projected on
+/// its assigned master facet (kept if the projection converges within the
+/// edge tolerance), and the active points among them.
+fn project_assigned(
     pair: &ContactPair,
     x: &[[f64; 3]],
     states: &[PointState],
     params: &ContactParams,
     assignment: &[Option<(usize, FacetProjection)>],
-    plan: &[Vec<u32>],
     out: &mut ContactAssembly,
 ) {
-    assert_eq!(states.len(), pair.n_points(), "one state per slave point");
-    assert_eq!(
-        assignment.len(),
-        pair.n_points(),
-        "one assignment per slave point"
-    );
     let law = &params.law;
     let order = pair.gauss_order;
-    let per = order * order;
-    let cut = |f: usize| plan.get(f).is_some_and(|c| !c.is_empty());
     out.points.resize(pair.n_points(), PointResult::default());
     out.points.par_iter_mut().enumerate().for_each(|(p, res)| {
         let (f, xi, _) = pair.slave.integration_point(p, order);
@@ -376,6 +361,37 @@ pub fn evaluate_assigned(
             pr.gap * law.penalty_normal < states[p].lambda_n || pr.gap < adhesive_range(law)
         })
     }));
+}
+
+/// Kernels for all slave points against a FIXED master-facet assignment
+/// (from [`assign`]): within an increment the facet of each point stays the
+/// same, so the residual is a smooth function of the positions and Newton
+/// converges; the caller re-assigns after convergence and iterates if the
+/// assignment changed (an active-set loop). With a segment `plan` (from
+/// [`plan_segments`], empty for Gauss points) the planned slave facets are
+/// cut against their candidate master facets at the current positions and
+/// their forces come from the segment points; their Gauss points are
+/// evaluated for the history and the outputs only (not assembled).
+pub fn evaluate_assigned(
+    pair: &ContactPair,
+    x: &[[f64; 3]],
+    states: &[PointState],
+    params: &ContactParams,
+    assignment: &[Option<(usize, FacetProjection)>],
+    plan: &[Vec<u32>],
+    out: &mut ContactAssembly,
+) {
+    assert_eq!(states.len(), pair.n_points(), "one state per slave point");
+    assert_eq!(
+        assignment.len(),
+        pair.n_points(),
+        "one assignment per slave point"
+    );
+    project_assigned(pair, x, states, params, assignment, out);
+    let law = &params.law;
+    let order = pair.gauss_order;
+    let per = order * order;
+    let cut = |f: usize| plan.get(f).is_some_and(|c| !c.is_empty());
     // Gauss points of facets left to Gauss points: one 8-node contribution
     // each; of cut facets: one per segment of the point's cell.
     let (plain, cells): (Vec<usize>, Vec<usize>) = out.active.iter().partition(|&&p| !cut(p / per));

@@ -35,6 +35,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// GMRES(restart) from x = 0; `x` receives the solution.
+// long-function: the textbook restarted GMRES with Givens rotations (Saad, Alg. 6.9), one loop.
 pub fn gmres(
     b: &[f64],
     x: &mut [f64],
