@@ -77,7 +77,7 @@ def request(port, method, path, body=b"", headers=None, host=None, raw=None, tim
             s.sendall(raw)
         except (BrokenPipeError, ConnectionResetError):
             pass  # answered (413) before the body was all sent
-        out = b""
+        out = bytearray()  # not bytes +=: the decks are hundreds of MB
         deadline = time.monotonic() + timeout
         while True:
             s.settimeout(max(0.01, deadline - time.monotonic()))
@@ -94,7 +94,7 @@ def request(port, method, path, body=b"", headers=None, host=None, raw=None, tim
         s.close()
     if not out:
         return (0, {}, b"")
-    head, _, rest = out.partition(b"\r\n\r\n")
+    head, _, rest = bytes(out).partition(b"\r\n\r\n")
     lines = head.decode("latin-1").split("\r\n")
     try:
         status = int(lines[0].split()[1])
@@ -110,9 +110,13 @@ def request(port, method, path, body=b"", headers=None, host=None, raw=None, tim
 
 
 def dechunk(b):
-    out = b""
+    out = bytearray()
+    b = memoryview(b)
     while b:
-        size, _, b = b.partition(b"\r\n")
+        end = bytes(b[:32]).find(b"\r\n")
+        if end < 0:
+            break
+        size, b = bytes(b[:end]), b[end + 2:]
         try:
             n = int(size.split(b";")[0], 16)
         except ValueError:
@@ -121,7 +125,7 @@ def dechunk(b):
             break
         out += b[:n]
         b = b[n + 2:]
-    return out
+    return bytes(out)
 
 
 class Tally:
