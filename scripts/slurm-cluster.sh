@@ -105,8 +105,17 @@ start() {
   mkdir -p "$dir"
   dir=$(cd "$dir" && pwd)
   [ -z "$(ls -A "$dir")" ] || { echo "slurm-cluster: $dir is not empty" >&2; exit 1; }
-  # munged wants every directory above its socket searchable by all.
+  # munged wants every directory above its socket searchable by all (a
+  # mktemp -d parent is 0700): ours are opened up, anyone else's is an error.
   chmod 755 "$dir"
+  local p=$dir
+  while p=$(dirname "$p"); [ "$p" != / ]; do
+    case $(stat -c %A "$p") in
+      *x | *t) ;;
+      *) if [ -O "$p" ]; then chmod a+x "$p"; else
+        echo "slurm-cluster: munged needs $p searchable by all" >&2; exit 1; fi ;;
+    esac
+  done
   mkdir -p "$dir"/{state,spool,log}
   export SLURM_CONF=$dir/slurm.conf
   port=$(free_ports)
