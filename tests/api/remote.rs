@@ -611,6 +611,16 @@ async fn a_non_loopback_address_needs_an_api_token_which_then_guards_the_api() {
         .submit(&json!({"name": "x", "base": {"mesh_size": 1.0, "u_max": 0.02}}))
         .await;
     assert_eq!(jobs.len(), 1);
+    // With the token, the server answers to the name other machines reach
+    // it by (no Host check: a web page cannot send the token).
+    let r = app
+        .client
+        .get(app.url("/v1/health"))
+        .header(reqwest::header::HOST, "login-node.cluster.example:8080")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
     // The API token is not the worker token.
     let r = app.get("/v1/worker/config").await;
     assert_eq!(r.status(), 401);
