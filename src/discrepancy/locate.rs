@@ -51,6 +51,13 @@ pub(super) fn locate(
     }
 }
 
+/// The rise of the best mu from the largest to the smallest l_x above
+/// which a trend is reported. Measured on the acceptance cases (2% noise):
+/// 0.0006 without an effect (four configurations), 0.050 with adhesion of
+/// W = 1.5 J/m^2 and 0.059 with W = 2 (six configurations): the bound
+/// lies halfway, a factor of two from either.
+pub const BEST_MU_TREND: f64 = 0.025;
+
 /// Best mu against l_x: mean per l_x; the trend is the mean at the
 /// smallest l_x minus the mean at the largest.
 fn best_mu_trend(obs: &[Observed], own_mu: &[(f64, f64)]) -> Option<Signature> {
@@ -77,7 +84,7 @@ fn best_mu_trend(obs: &[Observed], own_mu: &[(f64, f64)]) -> Option<Signature> {
         .join(", ");
     Some(Signature {
         kind: SignatureKind::BestMuTrendsWithLx,
-        present: rise > 0.05,
+        present: rise > BEST_MU_TREND,
         value: rise,
         text: format!("each configuration's best mu: {text} (rise as l_x falls {rise:+.3})"),
     })

@@ -8,9 +8,9 @@
 //! The three cases: hidden tip contact (located at l_z = 1 and named),
 //! none (the baseline fits to the noise floor: no effect named), and
 //! hidden adhesion (named, with its premise, a best-mu trend over l_x).
-//! The adhesion case uses W = 2 J/m^2: at W = 1.5 the mu trend over l_x
-//! (0.0498) sits on the premise's bound of 0.05 in 2% noise. Their
-//! figures and cost (the slowest binary of `make test`) are in
+//! The adhesion case uses W = 1.5 J/m^2, inside the workflow's adhesion
+//! nodes (0 to 1.5), because W = 1 leaves no clear mu trend in 2% noise.
+//! Their figures and cost (the slowest binary of `make test`) are in
 //! BENCHMARKS.md.
 
 use serde_json::Value;
@@ -72,7 +72,7 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let r = workflow(
         dir.path(),
-        &["--adhesion-work", "2", "--mu", "0.4", "--seed", "3"],
+        &["--adhesion-work", "1.5", "--mu", "0.4", "--seed", "3"],
     );
     let trend = &r["locate"]["signatures"][0];
     // The premise: baseline-only fits need mu rising as l_x falls.
@@ -84,7 +84,7 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
         param(&r, "mu")
     );
     let w = param(&r, "adhesion_work");
-    assert!((w / 2.0 - 1.0).abs() < 0.3, "W {w}");
+    assert!((w / 1.5 - 1.0).abs() < 0.3, "W {w}");
     let (before, after) = (
         r["gap_before"].as_f64().unwrap(),
         r["gap_after"].as_f64().unwrap(),
