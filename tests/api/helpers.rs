@@ -200,6 +200,17 @@ impl TestApp {
         r.json().await.unwrap()
     }
 
+    /// `POST /v1/sweeps/{sweep}/cancel` with `{}` (the JSON content type
+    /// the route needs).
+    pub async fn cancel(&self, sweep: i64) -> reqwest::Response {
+        self.client
+            .post(self.url(&format!("/v1/sweeps/{sweep}/cancel")))
+            .json(&json!({}))
+            .send()
+            .await
+            .unwrap()
+    }
+
     pub async fn post_sweep(&self, body: &Value) -> reqwest::Response {
         self.client
             .post(self.url("/v1/sweeps"))

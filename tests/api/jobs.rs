@@ -151,13 +151,7 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
         v["counts"]["running"] == 1
     })
     .await;
-    let r = app
-        .client
-        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap();
+    let r = app.cancel(sweep).await;
     assert_eq!(r.status(), 200);
     let v: Value = r.json().await.unwrap();
     assert_eq!(v["cancelled"], 3, "{v}");
@@ -193,16 +187,7 @@ async fn cancelling_a_sweep_stops_its_running_job_and_drops_the_queued_ones() {
         files_in(&app.results_dir())
     );
     // Cancelling again changes nothing; an unknown sweep is 404.
-    let v: Value = app
-        .client
-        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let v: Value = app.cancel(sweep).await.json().await.unwrap();
     assert_eq!(v["cancelled"], 0);
     let r = app
         .client

@@ -268,13 +268,7 @@ async fn a_lease_that_lapsed_or_was_cancelled_gets_409_and_changes_nothing() {
     assert_eq!(r.status(), 204);
     let job = app.get_json(&format!("/v1/jobs/{id}")).await;
     assert_eq!(job["progress"]["increment"], 1, "{job}");
-    let r = app
-        .client
-        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap();
+    let r = app.cancel(sweep).await;
     assert_eq!(r.status(), 200);
     let r = hand
         .post(&format!("/jobs/{id}/heartbeat"), live.clone())
@@ -681,13 +675,7 @@ async fn a_lease_lost_while_the_file_arrives_stores_nothing() {
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
     // The sweep is cancelled while the rest of the file is on its way.
-    let r = app
-        .client
-        .post(app.url(&format!("/v1/sweeps/{sweep}/cancel")))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap();
+    let r = app.cancel(sweep).await;
     assert_eq!(r.status(), 200);
     tx.send(Ok(bytes[half..].to_vec())).await.unwrap();
     drop(tx);
