@@ -4,6 +4,7 @@
 //!
 //! [`JobQueue`]: super::JobQueue
 
+use super::sqlite::{complete_query, held};
 use super::{Completion, Lease, LeaseStatus, QueueError, SqliteQueue};
 use std::path::Path;
 
@@ -23,35 +24,22 @@ impl SqliteQueue {
         final_path: &Path,
     ) -> Result<LeaseStatus, QueueError> {
         let mut tx = self.pool().begin_with("BEGIN IMMEDIATE").await?;
-        let held: Option<i64> = sqlx::query_scalar(include_str!("sql/lease_held.sql"))
+        let holder: Option<i64> = sqlx::query_scalar(include_str!("sql/lease_held.sql"))
             .bind(lease.job_id)
             .bind(lease.worker.clone())
             .bind(lease.attempt)
             .fetch_optional(&mut *tx)
             .await?;
-        if held.is_none() {
+        if holder.is_none() {
             return Ok(LeaseStatus::Lost);
         }
         std::fs::rename(partial, final_path).map_err(|source| QueueError::File {
             path: final_path.to_path_buf(),
             source,
         })?;
-        let r = sqlx::query(include_str!("sql/complete.sql"))
-            .bind(lease.job_id)
-            .bind(lease.worker.clone())
-            .bind(lease.attempt)
-            .bind(completion.result_file)
-            .bind(completion.solve_seconds)
-            .bind(completion.progress.increment)
-            .bind(completion.progress.u)
-            .execute(&mut *tx)
-            .await?;
+        let r = complete_query(lease, completion).execute(&mut *tx).await?;
         tx.commit().await?;
-        Ok(if r.rows_affected() == 1 {
-            LeaseStatus::Held
-        } else {
-            LeaseStatus::Lost
-        })
+        Ok(held(r))
     }
 
     /// Records the Slurm job id of the task that holds `lease` (`None`:

@@ -18,12 +18,28 @@ pub struct SqliteQueue {
     pool: SqlitePool,
 }
 
-fn held(r: SqliteQueryResult) -> LeaseStatus {
+pub(super) fn held(r: SqliteQueryResult) -> LeaseStatus {
     if r.rows_affected() == 1 {
         LeaseStatus::Held
     } else {
         LeaseStatus::Lost
     }
+}
+
+/// `sql/complete.sql` bound to `lease` and `c`: marks the job succeeded
+/// if the lease holds (run on the pool, or inside a transaction).
+pub(super) fn complete_query(
+    lease: &Lease,
+    c: Completion,
+) -> sqlx::query::Query<'static, sqlx::Sqlite, sqlx::sqlite::SqliteArguments> {
+    sqlx::query(include_str!("sql/complete.sql"))
+        .bind(lease.job_id)
+        .bind(lease.worker.clone())
+        .bind(lease.attempt)
+        .bind(c.result_file)
+        .bind(c.solve_seconds)
+        .bind(c.progress.increment)
+        .bind(c.progress.u)
 }
 
 /// A job found orphaned by [`SqliteQueue::reap`], and what became of it.
@@ -175,16 +191,7 @@ impl JobQueue for SqliteQueue {
     }
 
     async fn complete(&self, lease: &Lease, c: Completion) -> Result<LeaseStatus, QueueError> {
-        let r = sqlx::query(include_str!("sql/complete.sql"))
-            .bind(lease.job_id)
-            .bind(lease.worker.clone())
-            .bind(lease.attempt)
-            .bind(c.result_file)
-            .bind(c.solve_seconds)
-            .bind(c.progress.increment)
-            .bind(c.progress.u)
-            .execute(&self.pool)
-            .await?;
+        let r = complete_query(lease, c).execute(&self.pool).await?;
         Ok(held(r))
     }
 
