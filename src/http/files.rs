@@ -11,7 +11,7 @@ use super::{parse_id, ApiError, AppState};
 use crate::plot::{line_plot, Series, PALETTE};
 use crate::queue::state::JobState;
 use crate::queue::store::{self, JobRow};
-use crate::results::bundle::{BundleJob, SweepBundle};
+use crate::results::bundle::{BundleJob, BundleSweep, SweepBundle};
 use crate::results::reader::{read_history, History};
 use crate::text;
 use axum::body::{Body, Bytes};
@@ -117,16 +117,35 @@ pub async fn job_result(
     Ok((headers, Body::from_stream(ReaderStream::new(file))).into_response())
 }
 
+/// `v` in the shortest text that reads back as exactly `v`: Rust's shortest
+/// round-trip digits, positional (`0.5`, `1234.5`) or with an exponent
+/// (`1e-7`), whichever is shorter; `NaN`, `inf`, `-inf` as Python, NumPy
+/// and pandas read them.
 fn csv_value(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:e}")
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    let (plain, exp) = (format!("{v}"), format!("{v:e}"));
+    if exp.len() < plain.len() {
+        exp
     } else {
-        "NaN".into()
+        plain
     }
 }
 
+/// The CSV columns after the f64 ones: the counts and the reaction's
+/// components, with their units.
+const CSV_COUNT_AND_REACTION: [&str; 5] = [
+    "n_contact (-)",
+    "newton_iterations (-)",
+    "reaction_x (N)",
+    "reaction_y (N)",
+    "reaction_z (N)",
+];
+
 /// The header line (if `header`) and the rows `rows` of the history as
-/// CSV: a header of `name (units)`, then one line per increment.
+/// CSV: a header of `name (units)`, then one line per increment with every
+/// `/history` dataset (the reaction as three columns).
 fn csv_rows(
     out: &mut String,
     h: &History,
@@ -138,11 +157,18 @@ fn csv_rows(
             .columns
             .iter()
             .map(|c| format!("{} ({})", c.name, c.units))
+            .chain(CSV_COUNT_AND_REACTION.iter().map(|s| s.to_string()))
             .collect();
         writeln!(out, "{}", names.join(","))?;
     }
     for i in rows {
-        let row: Vec<String> = h.columns.iter().map(|c| csv_value(c.values[i])).collect();
+        let row: Vec<String> = h
+            .columns
+            .iter()
+            .map(|c| csv_value(c.values[i]))
+            .chain([h.n_contact[i].to_string(), h.newton_iterations[i].to_string()])
+            .chain(h.reaction[i].iter().map(|&v| csv_value(v)))
+            .collect();
         writeln!(out, "{}", row.join(","))?;
     }
     Ok(())
@@ -316,11 +342,10 @@ pub async fn sweep_plot(
 /// Writes the sweep file of `done` to `path`, one job's history at a time.
 fn build_bundle(
     path: &std::path::Path,
-    sweep_id: i64,
-    name: &str,
+    sweep: &BundleSweep<'_>,
     done: &[(JobRow, PathBuf)],
 ) -> anyhow::Result<()> {
-    let mut bundle = SweepBundle::create(path, sweep_id, name)?;
+    let mut bundle = SweepBundle::create(path, sweep)?;
     for (job, file) in done {
         let history = read_history(file)?;
         bundle.add(&BundleJob {
@@ -345,10 +370,19 @@ pub async fn sweep_results(
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos())
     ));
+    let spec = store::sweep_spec(&state.db, sweep.id)
+        .await?
+        .unwrap_or_default();
     let (id, name) = (sweep.id, sweep.name.clone());
     let file = tokio::task::spawn_blocking(move || -> anyhow::Result<std::fs::File> {
+        let sweep = BundleSweep {
+            id,
+            name: &name,
+            spec: &spec,
+            last_job_id: done.iter().map(|(j, _)| j.id).max().unwrap_or(1),
+        };
         let built =
-            build_bundle(&tmp, id, &name, &done).and_then(|()| Ok(std::fs::File::open(&tmp)?));
+            build_bundle(&tmp, &sweep, &done).and_then(|()| Ok(std::fs::File::open(&tmp)?));
         // Open, the file keeps its content after its name is gone.
         let _ = std::fs::remove_file(&tmp);
         built
@@ -404,11 +438,43 @@ mod tests {
         };
         let h = History {
             columns: vec![col("u", vec![0.0, 0.5]), col("f", vec![1.0, f64::NAN])],
+            n_contact: vec![0, 12],
+            newton_iterations: vec![3, 4],
+            reaction: vec![[0.0, 1e-7, -2.5], [f64::INFINITY, 1234.5, 0.1]],
         };
         assert_eq!(
             text::build(|o| csv_rows(o, &h, 0..1, true)),
-            "u (mm),f (mm)\n0e0,1e0\n"
+            "u (mm),f (mm),n_contact (-),newton_iterations (-),reaction_x (N),reaction_y (N),reaction_z (N)\n\
+             0,1,0,3,0,1e-7,-2.5\n"
         );
-        assert_eq!(text::build(|o| csv_rows(o, &h, 1..2, false)), "5e-1,NaN\n");
+        assert_eq!(
+            text::build(|o| csv_rows(o, &h, 1..2, false)),
+            "0.5,NaN,12,4,inf,1234.5,0.1\n"
+        );
+    }
+
+    #[test]
+    fn csv_values_are_the_shortest_text_that_reads_back_exactly() {
+        for v in [
+            0.5,
+            -0.1,
+            1.0 / 3.0,
+            1e-7,
+            2.5e-300,
+            123456789.0,
+            1.7976931348623157e308,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -0.0,
+            0.1 + 0.2,
+        ] {
+            let t = csv_value(v);
+            assert_eq!(t.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{v}: {t}");
+            assert!(t.len() <= format!("{v:e}").len(), "{t}");
+        }
+        assert_eq!(csv_value(0.5), "0.5");
+        assert_eq!(csv_value(1e-7), "1e-7");
+        assert_eq!(csv_value(f64::NEG_INFINITY), "-inf");
+        assert_eq!(csv_value(f64::NAN), "NaN");
     }
 }

@@ -169,6 +169,14 @@ pub async fn sweep(pool: &SqlitePool, id: i64) -> Result<Option<SweepRow>, sqlx:
         .await
 }
 
+/// The spec sweep `id` was submitted with (JSON, as received).
+pub async fn sweep_spec(pool: &SqlitePool, id: i64) -> Result<Option<String>, sqlx::Error> {
+    sqlx::query_scalar("SELECT spec FROM sweeps WHERE id = ?1")
+        .bind(id)
+        .fetch_optional(pool)
+        .await
+}
+
 /// Sweeps newest first, `limit` of them with ids below `before`.
 pub async fn sweeps(
     pool: &SqlitePool,

@@ -1,6 +1,7 @@
-//! Reading a result file back: [`read_history`] returns the f64 columns of
-//! `/history` (the columns of [`schema::HISTORY_F64`], in that order, with
-//! their units), for CSV export, plots and tests.
+//! Reading a result file back: [`read_history`] returns every dataset of
+//! `/history`: the f64 columns of [`schema::HISTORY_F64`] (in that order,
+//! with their units), the counts `n_contact` and `newton_iterations` and the
+//! `reaction` vectors, for CSV export, the sweep file, plots and tests.
 
 use super::schema::{self, attr};
 use super::{Result, ResultError};
@@ -16,10 +17,17 @@ pub struct HistoryColumn {
     pub values: Vec<f64>,
 }
 
-/// The f64 history of a run: every column has one value per increment.
+/// The history of a run, one value (or row) per increment in each field.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct History {
+    /// The f64 columns, in the order of [`schema::HISTORY_F64`].
     pub columns: Vec<HistoryColumn>,
+    /// `/history/n_contact`: contact points in stick or slip.
+    pub n_contact: Vec<u32>,
+    /// `/history/newton_iterations`.
+    pub newton_iterations: Vec<u32>,
+    /// `/history/reaction`: [x, y, z] (N).
+    pub reaction: Vec<[f64; 3]>,
 }
 
 impl History {
@@ -37,8 +45,8 @@ impl History {
     }
 }
 
-/// Reads the f64 `/history` columns of the finished result file `path`;
-/// fails on another schema or on columns of unequal length.
+/// Reads `/history` of the finished result file `path`; fails on another
+/// schema or on datasets of unequal length.
 pub fn read_history(path: &Path) -> Result<History> {
     let h5 = |source| ResultError::Hdf5 {
         path: path.to_path_buf(),
@@ -67,16 +75,42 @@ pub fn read_history(path: &Path) -> Result<History> {
             values: ds.read_raw::<f64>().map_err(h5)?,
         });
     }
+    let counts = |spec: schema::DatasetSpec| group.dataset(spec.name)?.read_raw::<u32>();
+    let n_contact = counts(schema::N_CONTACT).map_err(h5)?;
+    let newton_iterations = counts(schema::NEWTON_ITERATIONS).map_err(h5)?;
+    let reaction: Vec<[f64; 3]> = group
+        .dataset(schema::REACTION.name)
+        .and_then(|ds| ds.read_2d::<f64>())
+        .map_err(h5)?
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
     let expected = columns[0].values.len();
-    if let Some(bad) = columns.iter().find(|c| c.values.len() != expected) {
-        return Err(ResultError::Rows {
-            path: path.to_path_buf(),
-            dataset: format!("/{}/{}", schema::HISTORY, bad.name),
-            len: bad.values.len(),
-            expected,
-        });
+    let lengths = columns
+        .iter()
+        .map(|c| (c.name.as_str(), c.values.len()))
+        .chain([
+            (schema::N_CONTACT.name, n_contact.len()),
+            (schema::NEWTON_ITERATIONS.name, newton_iterations.len()),
+            (schema::REACTION.name, reaction.len()),
+        ]);
+    for (name, len) in lengths {
+        if len != expected {
+            return Err(ResultError::Rows {
+                path: path.to_path_buf(),
+                dataset: format!("/{}/{name}", schema::HISTORY),
+                len,
+                expected,
+            });
+        }
     }
-    Ok(History { columns })
+    Ok(History {
+        columns,
+        n_contact,
+        newton_iterations,
+        reaction,
+    })
 }
 
 /// A variable-length string attribute, as the writer stores them.

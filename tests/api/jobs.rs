@@ -2,6 +2,7 @@
 //! reuse; cancellation.
 
 use crate::helpers::{files_in, spawn_app, temp_dir, tiny};
+use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use spp::results::reader::read_history;
 use std::time::{Duration, Instant};
@@ -84,6 +85,25 @@ async fn submit_poll_download_and_open_the_hdf5() {
         .unwrap();
     assert!(csv.starts_with("time (s),u (mm),"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + history.n_increments());
+    // Every /history dataset, each value reading back exactly.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    let n = history.n_increments() - 1;
+    let cell = |name: &str| {
+        let k = header.iter().position(|h| h.starts_with(&format!("{name} (")));
+        last[k.unwrap_or_else(|| panic!("no column {name} in {header:?}"))]
+    };
+    for c in &history.columns {
+        let v: f64 = cell(&c.name).parse().unwrap();
+        assert!(v.to_bits() == c.values[n].to_bits() || v.is_nan() && c.values[n].is_nan());
+    }
+    assert_eq!(cell("n_contact"), history.n_contact[n].to_string());
+    assert_eq!(cell("newton_iterations"), history.newton_iterations[n].to_string());
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let v: f64 = cell(&format!("reaction_{axis}")).parse().unwrap();
+        assert_eq!(v.to_bits(), history.reaction[n][k].to_bits());
+    }
+    assert_eq!(cell("u"), "0.02");
     let svg = app
         .get(&format!("/v1/jobs/{}/plot.svg", jobs[0]))
         .await
@@ -108,12 +128,28 @@ async fn submit_poll_download_and_open_the_hdf5() {
     let path = root.path().join("sweep.h5");
     std::fs::write(&path, r.bytes().await.unwrap()).unwrap();
     let file = hdf5::File::open(&path).unwrap();
+    let spec = file.attr("spec").unwrap().read_scalar::<VarLenUnicode>().unwrap();
+    let spec: Value = serde_json::from_str(spec.as_str()).unwrap();
+    assert_eq!(spec["zip"]["hc"], json!([2.8, 1.8]), "{spec}");
+    let version = file.attr("solver_version").unwrap();
+    assert!(!version.read_scalar::<VarLenUnicode>().unwrap().is_empty());
+    let job_file = hdf5::File::open(root.path().join("download.h5")).unwrap();
+    let mut expected = job_file.group("history").unwrap().member_names().unwrap();
+    expected.sort();
     for (id, hc) in [(jobs[0], 2.8), (jobs[1], 1.8)] {
         let g = file.group(&format!("jobs/{id}")).unwrap();
         assert_eq!(g.attr("hc").unwrap().read_scalar::<f64>().unwrap(), hc);
         let u = g.dataset("u").unwrap().read_raw::<f64>().unwrap();
         assert_eq!(u, history.column("u").unwrap());
+        let mut names = g.member_names().unwrap();
+        names.sort();
+        assert_eq!(names, expected);
     }
+    let g = file.group(&format!("jobs/{}", jobs[0])).unwrap();
+    let reaction = g.dataset("reaction").unwrap().read_2d::<f64>().unwrap();
+    assert_eq!(reaction.row(n).to_vec(), history.reaction[n]);
+    let n_contact = g.dataset("n_contact").unwrap().read_raw::<u32>().unwrap();
+    assert_eq!(n_contact, history.n_contact);
 
     // Content-hash reuse: the same parameters again are not solved again.
     let (sweep2, again) = app

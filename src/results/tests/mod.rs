@@ -258,3 +258,78 @@ fn results_errors_name_the_file_and_the_numbers() {
     assert!(matches!(e, ResultError::Schema { .. }), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+// The sweep file lists its jobs in job order when read by name (h5py,
+// h5ls), ids 9 and 10 included, each with every /history dataset.
+#[test]
+fn results_sweep_file_lists_jobs_in_order_with_every_history_dataset() {
+    use super::bundle::{BundleJob, BundleSweep, SweepBundle};
+    let _serial = serial();
+    let dir = scratch("bundle");
+    let history = read_history(&write_run(&dir)).unwrap();
+    let path = dir.join("sweep.h5");
+    let spec = r#"{"name":"s","base":{}}"#;
+    let sweep = BundleSweep {
+        id: 4,
+        name: "s",
+        spec,
+        last_job_id: 102,
+    };
+    let mut bundle = SweepBundle::create(&path, &sweep).unwrap();
+    let ids = [2, 9, 10, 11, 102];
+    for id in ids {
+        let job = BundleJob {
+            job_id: id,
+            params_json: r#"{"lx":1.0,"hc":2.8}"#,
+            history: &history,
+        };
+        bundle.add(&job).unwrap();
+    }
+    bundle.finish().unwrap();
+    let file = File::open(&path).unwrap();
+    assert_eq!(read_string_attr(&file, "spec").unwrap(), spec);
+    let jobs = file.group("jobs").unwrap();
+    let listed: Vec<i64> = jobs
+        .member_names()
+        .unwrap()
+        .iter()
+        .map(|n| n.parse().unwrap())
+        .collect();
+    assert_eq!(listed, ids);
+    assert_eq!(jobs.member_names().unwrap()[0], "002");
+    let run = File::open(dir.join("run.h5")).unwrap();
+    let g = jobs.group("010").unwrap();
+    assert_eq!(
+        g.attr("job_id").unwrap().read_scalar::<i64>().unwrap(),
+        10
+    );
+    for name in run.group("history").unwrap().member_names().unwrap() {
+        let (a, b) = (
+            run.dataset(&format!("history/{name}")).unwrap(),
+            g.dataset(&name).unwrap(),
+        );
+        assert_eq!(a.shape(), b.shape(), "{name}");
+        assert_eq!(a.dtype().unwrap().size(), b.dtype().unwrap().size(), "{name}");
+        assert_eq!(
+            read_string_attr(&b, attr::DATASET_UNITS).unwrap(),
+            read_string_attr(&a, attr::DATASET_UNITS).unwrap()
+        );
+        // Bitwise: NaN where the file has NaN.
+        let bytes = |d: &hdf5::Dataset| match name.as_str() {
+            "n_contact" | "newton_iterations" => d
+                .read_raw::<u32>()
+                .unwrap()
+                .iter()
+                .map(|&v| v as u64)
+                .collect::<Vec<_>>(),
+            _ => d
+                .read_raw::<f64>()
+                .unwrap()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect(),
+        };
+        assert_eq!(bytes(&a), bytes(&b), "{name}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
