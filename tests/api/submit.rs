@@ -134,6 +134,29 @@ async fn the_openapi_document_covers_every_route() {
             "{method} {path} missing"
         );
     }
+    // grid and zip take exactly the names of JobParams, and the server
+    // takes every one of them there.
+    let spec = &doc["components"]["schemas"]["SweepSpec"]["properties"];
+    let mut params: Vec<&String> = doc["components"]["schemas"]["JobParams"]["properties"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    params.sort();
+    for varied in ["grid", "zip"] {
+        let mut names: Vec<&str> = spec[varied]["propertyNames"]["enum"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{varied} has no propertyNames"))
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(names, params, "{varied}");
+    }
+    let (_, jobs) = app
+        .submit(&json!({"name": "s", "base": tiny(), "grid": {"substrate_element": [2.0, 1.5]}}))
+        .await;
+    assert_eq!(jobs.len(), 2);
     let health = app.get_json("/v1/health").await;
     assert_eq!(health["status"], "ok");
     let r = app.get("/v1/nope").await;
