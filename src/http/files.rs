@@ -166,7 +166,10 @@ fn csv_rows(
             .columns
             .iter()
             .map(|c| csv_value(c.values[i]))
-            .chain([h.n_contact[i].to_string(), h.newton_iterations[i].to_string()])
+            .chain([
+                h.n_contact[i].to_string(),
+                h.newton_iterations[i].to_string(),
+            ])
             .chain(h.reaction[i].iter().map(|&v| csv_value(v)))
             .collect();
         writeln!(out, "{}", row.join(","))?;
@@ -381,8 +384,7 @@ pub async fn sweep_results(
             spec: &spec,
             last_job_id: done.iter().map(|(j, _)| j.id).max().unwrap_or(1),
         };
-        let built =
-            build_bundle(&tmp, &sweep, &done).and_then(|()| Ok(std::fs::File::open(&tmp)?));
+        let built = build_bundle(&tmp, &sweep, &done).and_then(|()| Ok(std::fs::File::open(&tmp)?));
         // Open, the file keeps its content after its name is gone.
         let _ = std::fs::remove_file(&tmp);
         built

@@ -138,7 +138,7 @@ pub async fn list(
     for s in &rows {
         let jobs = store::sweep_jobs(&state.db, s.id).await?;
         let mut view = sweep_view(s, &jobs, now, state.settings.job_slots());
-        view.jobs.clear();
+        view.jobs = None;
         sweeps.push(view);
     }
     let next_before = (rows.len() as i64 == limit)

@@ -188,7 +188,10 @@ pub struct SweepView {
     pub done: bool,
     /// Slurm job ids of the tasks running the sweep's jobs now.
     pub slurm_job_ids: Vec<String>,
-    pub jobs: Vec<JobBrief>,
+    /// The jobs in sweep order; left out of the sweep listing, whose
+    /// entries give the counts only (`GET /v1/sweeps/{id}` has them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jobs: Option<Vec<JobBrief>>,
 }
 
 pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> SweepView {
@@ -224,15 +227,16 @@ pub fn sweep_view(s: &SweepRow, jobs: &[JobRow], now: f64, cores: usize) -> Swee
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect(),
-        jobs: jobs
-            .iter()
-            .map(|j| JobBrief {
-                id: j.id,
-                state: j.state(),
-                fraction: shown(fraction(j)),
-                slurm_job_id: j.slurm_job_id.clone(),
-            })
-            .collect(),
+        jobs: Some(
+            jobs.iter()
+                .map(|j| JobBrief {
+                    id: j.id,
+                    state: j.state(),
+                    fraction: shown(fraction(j)),
+                    slurm_job_id: j.slurm_job_id.clone(),
+                })
+                .collect(),
+        ),
     }
 }
 

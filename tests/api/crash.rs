@@ -87,6 +87,10 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
     );
     let list = app.get_json("/v1/sweeps").await;
     assert_eq!(list["sweeps"].as_array().unwrap().len(), 1);
+    // A listing entry gives the counts, not an empty job list beside them.
+    let entry = &list["sweeps"][0];
+    assert_eq!(entry["count"], 3, "{entry}");
+    assert!(entry.get("jobs").is_none(), "{entry}");
     let metrics = app.get("/metrics").await.text().await.unwrap();
     assert!(
         metrics.contains("spp_jobs_succeeded 3\n")

@@ -90,7 +90,9 @@ async fn submit_poll_download_and_open_the_hdf5() {
     let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
     let n = history.n_increments() - 1;
     let cell = |name: &str| {
-        let k = header.iter().position(|h| h.starts_with(&format!("{name} (")));
+        let k = header
+            .iter()
+            .position(|h| h.starts_with(&format!("{name} (")));
         last[k.unwrap_or_else(|| panic!("no column {name} in {header:?}"))]
     };
     for c in &history.columns {
@@ -98,7 +100,10 @@ async fn submit_poll_download_and_open_the_hdf5() {
         assert!(v.to_bits() == c.values[n].to_bits() || v.is_nan() && c.values[n].is_nan());
     }
     assert_eq!(cell("n_contact"), history.n_contact[n].to_string());
-    assert_eq!(cell("newton_iterations"), history.newton_iterations[n].to_string());
+    assert_eq!(
+        cell("newton_iterations"),
+        history.newton_iterations[n].to_string()
+    );
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
         let v: f64 = cell(&format!("reaction_{axis}")).parse().unwrap();
         assert_eq!(v.to_bits(), history.reaction[n][k].to_bits());
@@ -128,7 +133,11 @@ async fn submit_poll_download_and_open_the_hdf5() {
     let path = root.path().join("sweep.h5");
     std::fs::write(&path, r.bytes().await.unwrap()).unwrap();
     let file = hdf5::File::open(&path).unwrap();
-    let spec = file.attr("spec").unwrap().read_scalar::<VarLenUnicode>().unwrap();
+    let spec = file
+        .attr("spec")
+        .unwrap()
+        .read_scalar::<VarLenUnicode>()
+        .unwrap();
     let spec: Value = serde_json::from_str(spec.as_str()).unwrap();
     assert_eq!(spec["zip"]["hc"], json!([2.8, 1.8]), "{spec}");
     let version = file.attr("solver_version").unwrap();

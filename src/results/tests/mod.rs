@@ -299,17 +299,18 @@ fn results_sweep_file_lists_jobs_in_order_with_every_history_dataset() {
     assert_eq!(jobs.member_names().unwrap()[0], "002");
     let run = File::open(dir.join("run.h5")).unwrap();
     let g = jobs.group("010").unwrap();
-    assert_eq!(
-        g.attr("job_id").unwrap().read_scalar::<i64>().unwrap(),
-        10
-    );
+    assert_eq!(g.attr("job_id").unwrap().read_scalar::<i64>().unwrap(), 10);
     for name in run.group("history").unwrap().member_names().unwrap() {
         let (a, b) = (
             run.dataset(&format!("history/{name}")).unwrap(),
             g.dataset(&name).unwrap(),
         );
         assert_eq!(a.shape(), b.shape(), "{name}");
-        assert_eq!(a.dtype().unwrap().size(), b.dtype().unwrap().size(), "{name}");
+        assert_eq!(
+            a.dtype().unwrap().size(),
+            b.dtype().unwrap().size(),
+            "{name}"
+        );
         assert_eq!(
             read_string_attr(&b, attr::DATASET_UNITS).unwrap(),
             read_string_attr(&a, attr::DATASET_UNITS).unwrap()
