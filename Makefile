@@ -1,8 +1,12 @@
 # The two entry points of README.md; both run scripts/setup.sh first.
-.PHONY: run test check setup lint bench
+.PHONY: run test check setup setup-python lint bench
 
 setup:
 	@scripts/setup.sh
+
+# The Python readers (VTK, PyVista, h5py) the API tests open result files with.
+setup-python:
+	@scripts/setup-python.sh
 
 # Main job on embedded defaults: the sweep service (./spp-data, 127.0.0.1:8080,
 # 2 cores); see README.md for a curl walk-through. Stop it with ctrl-c.
@@ -10,13 +14,13 @@ run: setup
 	cargo run --release -- serve
 
 # The whole test suite (what CI runs through .ci/run).
-test: setup lint
+test: setup setup-python lint
 	scripts/run-tests.sh
 
 # The quick loop while working (a few minutes warm): lint, every unit
 # test, the API and the verification binaries; `make test` runs the rest
 # (the SPP acceptance runs, the discrepancy workflow, the Slurm cluster).
-check: lint
+check: setup setup-python lint
 	cargo test --workspace --lib --bins --test api --test verification
 
 lint:

@@ -17,7 +17,7 @@ pub struct SimulateArgs {
     /// Solver threads.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// Result file (HDF5, schema spp-result/1; see docs/results.md).
+    /// Result file (HDF5, schema spp-result/2; see docs/results.md).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Store the displacement field every N increments (and the last).

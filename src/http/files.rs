@@ -90,14 +90,34 @@ pub async fn job_result(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let job = find(&state, &id).await?;
-    let path = result_path(&state, &job)?;
+    result_file(&state, &id, &headers, "h5").await
+}
+
+/// The same file under a `.vtkhdf` name: the extension by which ParaView
+/// and PyVista (`pv.read`) pick the VTKHDF reader.
+pub async fn job_result_vtkhdf(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    result_file(&state, &id, &headers, "vtkhdf").await
+}
+
+/// Job `id`'s result file, named `spp-job-<id>.<extension>`.
+async fn result_file(
+    state: &AppState,
+    id: &str,
+    headers: &HeaderMap,
+    extension: &str,
+) -> Result<Response, ApiError> {
+    let job = find(state, id).await?;
+    let path = result_path(state, &job)?;
     let source = job.reused_from.unwrap_or(job.id);
     let etag = format!(
         "\"{}-{source}\"",
         &job.content_hash[..16.min(job.content_hash.len())]
     );
-    if none_match(&headers, &etag) {
+    if none_match(headers, &etag) {
         return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, etag)]).into_response());
     }
     // An open file keeps its content even if a rerun replaces the name.
@@ -109,7 +129,7 @@ pub async fn job_result(
         (header::CONTENT_TYPE, "application/x-hdf5".to_string()),
         (
             header::CONTENT_DISPOSITION,
-            format!("attachment; filename=\"spp-job-{}.h5\"", job.id),
+            format!("attachment; filename=\"spp-job-{}.{extension}\"", job.id),
         ),
         (header::CONTENT_LENGTH, len.to_string()),
         (header::ETAG, etag),

@@ -13,7 +13,7 @@ use axum::{middleware, Router};
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 26] = [
+pub const ROUTES: [(&str, &str); 27] = [
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -25,6 +25,7 @@ pub const ROUTES: [(&str, &str); 26] = [
     ("get", "/v1/sweeps/{id}/plot.svg"),
     ("get", "/v1/jobs/{id}"),
     ("get", "/v1/jobs/{id}/result.h5"),
+    ("get", "/v1/jobs/{id}/result.vtkhdf"),
     ("get", "/v1/jobs/{id}/history.csv"),
     ("get", "/v1/jobs/{id}/plot.svg"),
     ("get", "/v1/jobs/{id}/model.inp"),
@@ -78,6 +79,7 @@ pub fn router(state: AppState, access: auth::Access) -> Router {
         .route("/v1/sweeps/{id}/plot.svg", get(files::sweep_plot))
         .route("/v1/jobs/{id}", get(jobs::show))
         .route("/v1/jobs/{id}/result.h5", get(files::job_result))
+        .route("/v1/jobs/{id}/result.vtkhdf", get(files::job_result_vtkhdf))
         .route("/v1/jobs/{id}/history.csv", get(files::job_history))
         .route("/v1/jobs/{id}/plot.svg", get(files::job_plot))
         .route("/v1/jobs/{id}/model.inp", get(model::job_model))

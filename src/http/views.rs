@@ -88,6 +88,7 @@ pub fn job_view(j: &JobRow, now: f64) -> JobView {
     links.insert("sweep", format!("/v1/sweeps/{}", j.sweep_id));
     if state == JobState::Succeeded {
         links.insert("result", format!("/v1/jobs/{}/result.h5", j.id));
+        links.insert("vtkhdf", format!("/v1/jobs/{}/result.vtkhdf", j.id));
         links.insert("history", format!("/v1/jobs/{}/history.csv", j.id));
         links.insert("plot", format!("/v1/jobs/{}/plot.svg", j.id));
     }

@@ -1,8 +1,8 @@
 //! HDF5 building blocks of the result file: growing datasets (chunked along
 //! the first axis, shuffle + deflate, a `units` string attribute), fixed
 //! compressed datasets, string attributes, and the reference mesh as a
-//! static VTKHDF 1.0 UnstructuredGrid (one partition, int64 ids, VTK
-//! hexahedra, `CellData/body`), the layout ParaView's VTKHDF reader opens.
+//! VTKHDF 2.0 UnstructuredGrid (one partition, int64 ids, VTK hexahedra,
+//! `CellData/body`), the layout ParaView's VTKHDF reader opens.
 
 use super::schema::{attr, vtkhdf, DatasetSpec};
 use hdf5::types::{FixedAscii, VarLenUnicode};
@@ -18,10 +18,11 @@ const DEFLATE: u8 = 4;
 /// Nodes per chunk of a displacement frame (1.5 MiB of f64 at most).
 const FRAME_CHUNK_NODES: usize = 65_536;
 
-/// The static VTKHDF 1.0 UnstructuredGrid of the reference mesh: one
-/// partition, int64 ids, hexahedra (VTK type 12), `CellData/body`.
+/// The VTKHDF 2.0 UnstructuredGrid of the reference mesh: one partition,
+/// int64 ids, hexahedra (VTK type 12), `CellData/body`; the frames are
+/// added as transient point data ([`super::steps`]).
 pub(super) fn write_vtkhdf(g: &Group, mesh: &Mesh) -> hdf5::Result<()> {
-    let version = ArrayView1::from(&[1i64, 0]);
+    let version = ArrayView1::from(&[2i64, 0]);
     g.new_attr_builder()
         .with_data(version)
         .create(vtkhdf::VERSION)?;

@@ -1,4 +1,4 @@
-//! HDF5 result files, one per simulation job, schema `spp-result/1`
+//! HDF5 result files, one per simulation job, schema `spp-result/2`
 //! ([`schema`], `docs/results.md`).
 //!
 //! [`ResultWriter`](writer::ResultWriter) streams the per-increment records of a run into
@@ -13,6 +13,7 @@ pub mod bundle;
 mod h5;
 pub mod reader;
 pub mod schema;
+mod steps;
 pub mod timestamp;
 pub mod writer;
 

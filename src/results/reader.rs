@@ -54,7 +54,7 @@ pub fn read_history(path: &Path) -> Result<History> {
     };
     let file = hdf5::File::open(path).map_err(h5)?;
     let found = read_string_attr(&file, attr::SCHEMA).map_err(h5)?;
-    if found != schema::SCHEMA {
+    if found != schema::SCHEMA && !schema::HISTORY_COMPATIBLE.contains(&found.as_str()) {
         return Err(ResultError::Schema {
             path: path.to_path_buf(),
             found,

@@ -1,4 +1,4 @@
-//! The result-file schema `spp-result/1`, in one place: group and dataset
+//! The result-file schema `spp-result/2`, in one place: group and dataset
 //! names, the unit of every dataset, the root attribute names, and how each
 //! history column is derived from an [`IncrementRecord`]. The writer, the
 //! reader and `docs/results.md` follow this file; change the schema here
@@ -17,7 +17,11 @@
 use spp_solver::spp::record::IncrementRecord;
 
 /// Value of the root attribute [`attr::SCHEMA`].
-pub const SCHEMA: &str = "spp-result/1";
+pub const SCHEMA: &str = "spp-result/2";
+/// Earlier schemas whose `/history` reads as this one's: `spp-result/1`
+/// differs in the displacement frames only (`/mesh/displacement`, F x N x
+/// 3, and the last frame alone in the static VTKHDF 1.0 group).
+pub const HISTORY_COMPATIBLE: [&str; 1] = ["spp-result/1"];
 
 /// Root attribute names.
 pub mod attr {
@@ -40,7 +44,8 @@ pub mod attr {
     pub const STATE_CODES: &str = "codes";
     /// On `/mesh`: where the reference mesh is, `/VTKHDF`.
     pub const REFERENCE_MESH: &str = "reference_mesh";
-    /// On `/mesh/displacement`: the stride the frames were taken with.
+    /// On `/mesh/displacement_increment`: the stride the frames were
+    /// taken with.
     pub const DISPLACEMENT_STRIDE: &str = "stride";
 }
 
@@ -57,8 +62,9 @@ pub const HISTORY: &str = "history";
 pub const PATCH: &str = "patch";
 /// Group of the displacement frames (the reference mesh is in [`VTKHDF`]).
 pub const MESH: &str = "mesh";
-/// Root group of the reference mesh, VTKHDF 1.0 UnstructuredGrid, which
-/// ParaView opens directly (it must sit at the file root).
+/// Root group of the reference mesh and its displacement frames, a VTKHDF
+/// 2.0 UnstructuredGrid with transient point data, which ParaView and VTK
+/// open directly (it must sit at the file root).
 pub const VTKHDF: &str = "VTKHDF";
 
 /// A dataset: its name in its group and the value of its `units` attribute.
@@ -105,7 +111,7 @@ pub const HISTORY_F64: [Column; 14] = [
     Column { name: "max_penetration", units: "mm", meaning: "largest penetration left by the contact penalty", value: |r| r.max_penetration },
 ];
 
-/// Columns added to `spp-result/1` after its first files: a reader accepts
+/// Columns added to `/history` after the first files: a reader accepts
 /// files without them.
 pub const ADDED_HISTORY_F64: [&str; 1] = ["damping_energy"];
 
@@ -142,9 +148,8 @@ pub mod patch {
 pub mod mesh {
     use super::{spec, DatasetSpec};
 
-    /// f64, n_frames x n_nodes x 3, mm: nodal displacement frames.
-    pub const DISPLACEMENT: DatasetSpec = spec("displacement", "mm");
-    /// u64, n_frames: the increment (row of `/history`) of each frame.
+    /// u64, n_frames: the increment (row of `/history`) of each frame of
+    /// `/VTKHDF/PointData/displacement`.
     pub const DISPLACEMENT_INCREMENT: DatasetSpec = spec("displacement_increment", "-");
 }
 
@@ -167,11 +172,29 @@ pub mod vtkhdf {
     pub const POINT_DATA: &str = "PointData";
     /// `CellData/body` (u8): 0 bottom body, 1 top body.
     pub const BODY: DatasetSpec = spec("body", "-");
-    /// `PointData/displacement` (f64, n x 3, mm): the last frame, written
-    /// by `finish`, for ParaView's "Warp By Vector".
+    /// `PointData/displacement` (f64, (n_frames n) x 3, mm): the frames one
+    /// after the other, frame f in rows f n .. (f + 1) n.
     pub const DISPLACEMENT: DatasetSpec = spec("displacement", "mm");
     /// VTK_HEXAHEDRON.
     pub const HEXAHEDRON: u8 = 12;
+
+    /// The transient part (VTKHDF 2.0), present once a frame is stored:
+    /// one entry per frame in each dataset, attribute `NSteps`.
+    pub const STEPS: &str = "Steps";
+    pub const N_STEPS: &str = "NSteps";
+    /// f64: the time of each frame (s, as `/history/time`).
+    pub const STEP_VALUES: DatasetSpec = spec("Values", "s");
+    /// i64: every frame shows the one partition of the static mesh
+    /// (offsets 0, one part) and its row offset in `PointData/displacement`.
+    pub const NUMBER_OF_PARTS: DatasetSpec = spec("NumberOfParts", "-");
+    pub const STATIC_OFFSETS: [DatasetSpec; 4] = [
+        spec("PartOffsets", "-"),
+        spec("PointOffsets", "-"),
+        spec("CellOffsets", "-"),
+        spec("ConnectivityIdOffsets", "-"),
+    ];
+    pub const POINT_DATA_OFFSETS: &str = "PointDataOffsets";
+    pub const CELL_DATA_OFFSETS: &str = "CellDataOffsets";
 }
 
 #[cfg(test)]

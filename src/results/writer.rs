@@ -1,13 +1,14 @@
 //! [`ResultWriter`]: streams one run into an HDF5 file of schema
-//! `spp-result/1` (layout in [`super::schema`] and `docs/results.md`).
+//! `spp-result/2` (layout in [`super::schema`] and `docs/results.md`).
 //!
-//! Every increment appends one row to each `/history` dataset, its contact
-//! points to `/patch` (increment i owns rows `offsets[i]..offsets[i + 1]`),
-//! and, when due, one displacement frame to `/mesh/displacement`. All
-//! growing datasets are chunked along their first axis and compressed with
-//! shuffle + deflate. The reference mesh is a static VTKHDF 1.0
-//! UnstructuredGrid in `/VTKHDF`; at `finish` the last displacement frame is
-//! also written to `/VTKHDF/PointData/displacement` (mm).
+//! Every increment appends one row to each `/history` dataset and its
+//! contact points to `/patch` (increment i owns rows
+//! `offsets[i]..offsets[i + 1]`); when due, one displacement frame goes to
+//! `/VTKHDF/PointData/displacement` with its entry in `/VTKHDF/Steps` and
+//! its increment in `/mesh/displacement_increment`. All growing datasets
+//! are chunked along their first axis and compressed with shuffle +
+//! deflate. `/VTKHDF` is a VTKHDF 2.0 UnstructuredGrid: the reference mesh,
+//! static, with the frames as transient point data ([`super::steps`]).
 //!
 //! Displacement frames: the writer decides. The caller passes the nodal
 //! displacement (3 n_nodes values, mm, node-major) whenever it has it,
@@ -21,12 +22,13 @@
 //! any file there. Dropping an unfinished writer closes the `.partial` file
 //! and leaves it for post-mortem; the final name is never touched.
 
-use super::h5::{compressed, extend, growing, string_attr, write_vtkhdf};
-use super::schema::{self, attr, vtkhdf};
+use super::h5::{extend, growing, string_attr, write_vtkhdf};
+use super::schema::{self, attr};
+use super::steps::Steps;
 use super::timestamp::rfc3339_utc;
 use super::{Result, ResultError};
 use hdf5::{Dataset, Group};
-use ndarray::{Array1, ArrayView, ArrayView1, ArrayView2};
+use ndarray::{Array1, ArrayView1, ArrayView2};
 use spp_solver::mesh::Mesh;
 use spp_solver::spp::record::{ContactPointRecord, IncrementRecord};
 use std::ffi::OsString;
@@ -49,9 +51,16 @@ pub struct ResultWriter {
     stride: usize,
     n_increments: usize,
     n_points: u64,
-    /// The latest displacement passed to `append`, its increment, and
-    /// whether it is already in `/mesh/displacement`.
-    latest: Option<(usize, Vec<f64>, bool)>,
+    /// The latest displacement passed to `append`, and whether it is
+    /// already a stored frame.
+    latest: Option<(Frame, bool)>,
+}
+
+/// A displacement and the increment it is of.
+struct Frame {
+    increment: usize,
+    time: f64,
+    u: Vec<f64>,
 }
 
 /// Open handles of the growing datasets; dropped before the file closes.
@@ -61,7 +70,8 @@ struct Datasets {
     newton_iterations: Dataset,
     reaction: Dataset,
     patch: PatchDatasets,
-    displacement: Dataset,
+    /// The frames, from the first one on.
+    steps: Option<Steps>,
     displacement_increment: Dataset,
 }
 
@@ -123,18 +133,16 @@ impl ResultWriter {
                 attr::REFERENCE_MESH,
                 &format!("/{}", schema::VTKHDF),
             )?;
-            let frame = [mesh.n_nodes(), 3];
-            let displacement = growing::<f64>(&mesh_group, schema::mesh::DISPLACEMENT, &frame, 1)?;
-            displacement
-                .new_attr::<u64>()
-                .create(attr::DISPLACEMENT_STRIDE)?
-                .write_scalar(&(displacement_stride as u64))?;
             let displacement_increment = growing::<u64>(
                 &mesh_group,
                 schema::mesh::DISPLACEMENT_INCREMENT,
                 &[],
                 HISTORY_CHUNK,
             )?;
+            displacement_increment
+                .new_attr::<u64>()
+                .create(attr::DISPLACEMENT_STRIDE)?
+                .write_scalar(&(displacement_stride as u64))?;
             Ok(Self {
                 final_path: final_path.to_path_buf(),
                 partial_path: partial_path.clone(),
@@ -145,7 +153,7 @@ impl ResultWriter {
                     newton_iterations,
                     reaction,
                     patch,
-                    displacement,
+                    steps: None,
                     displacement_increment,
                 },
                 n_nodes: mesh.n_nodes(),
@@ -211,51 +219,60 @@ impl ResultWriter {
         if let Some(u) = displacement {
             // Stride 0: never due (n.is_multiple_of(0) is n == 0).
             let due = (increment + 1).is_multiple_of(self.stride);
-            if due {
-                self.write_frame(increment, u)?;
-            }
             match &mut self.latest {
-                Some((i, buffer, written)) => {
-                    buffer.copy_from_slice(u);
-                    (*i, *written) = (increment, due);
+                Some((frame, written)) => {
+                    frame.u.copy_from_slice(u);
+                    (frame.increment, frame.time, *written) = (increment, r.time, due);
                 }
-                None => self.latest = Some((increment, u.to_vec(), due)),
+                None => {
+                    let frame = Frame {
+                        increment,
+                        time: r.time,
+                        u: u.to_vec(),
+                    };
+                    self.latest = Some((frame, due));
+                }
+            }
+            if due {
+                self.write_latest()?;
             }
         }
         Ok(())
     }
 
-    fn write_frame(&self, increment: usize, u: &[f64]) -> hdf5::Result<()> {
-        let frame = ArrayView::from_shape((1, self.n_nodes, 3), u)?;
-        extend(&self.ds.displacement, frame)?;
+    /// Stores the latest displacement as the next frame.
+    fn write_latest(&mut self) -> hdf5::Result<()> {
+        let Some((frame, _)) = &self.latest else {
+            return Ok(());
+        };
+        let steps = match &mut self.ds.steps {
+            Some(steps) => steps,
+            None => {
+                let vtk = self.file.group(schema::VTKHDF)?;
+                self.ds.steps.insert(Steps::create(&vtk, self.n_nodes)?)
+            }
+        };
+        steps.append(frame.time, &frame.u)?;
         extend(
             &self.ds.displacement_increment,
-            ArrayView1::from(&[increment as u64]),
+            ArrayView1::from(&[frame.increment as u64]),
         )
     }
 
     /// Writes the pending last frame, closes the file, syncs it, and renames
     /// it to the final path, which it returns.
-    pub fn finish(self) -> Result<PathBuf> {
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let partial = self.partial_path.clone();
         let h5 = |source| ResultError::Hdf5 {
-            path: self.partial_path.clone(),
+            path: partial.clone(),
             source,
         };
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| ResultError::Io { path, source }
         };
-        if let Some((increment, u, written)) = &self.latest {
-            if !written {
-                self.write_frame(*increment, u).map_err(h5)?;
-            }
-            let point_data = self
-                .file
-                .group(&format!("{}/{}", schema::VTKHDF, vtkhdf::POINT_DATA))
-                .map_err(h5)?;
-            let last =
-                ArrayView::from_shape((self.n_nodes, 3), u.as_slice()).map_err(|e| h5(e.into()))?;
-            compressed(&point_data, vtkhdf::DISPLACEMENT, last).map_err(h5)?;
+        if matches!(self.latest, Some((_, false))) {
+            self.write_latest().map_err(h5)?;
         }
         self.file.flush().map_err(h5)?;
         let Self {

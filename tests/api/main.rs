@@ -10,5 +10,6 @@ mod hardening;
 mod helpers;
 mod jobs;
 mod queue;
+mod readers;
 mod remote;
 mod submit;

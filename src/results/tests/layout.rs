@@ -86,7 +86,7 @@ fn results_mesh_is_vtkhdf_and_frames_follow_the_stride() {
     let (n, m) = (mesh.n_nodes(), mesh.n_elements());
     let g = file.group("VTKHDF").unwrap();
     let version = g.attr("Version").unwrap().read_raw::<i64>().unwrap();
-    assert_eq!(version, [1, 0]);
+    assert_eq!(version, [2, 0]);
     let kind = g
         .attr("Type")
         .unwrap()
@@ -114,17 +114,20 @@ fn results_mesh_is_vtkhdf_and_frames_follow_the_stride() {
         .unwrap();
     assert_eq!(body, [0, 1]);
 
-    // Stride 2 stores increments 1 and 3; finish adds the last one, 4.
-    let frames = file.dataset("mesh/displacement").unwrap();
-    assert_eq!(frames.shape(), vec![3, n, 3]);
-    assert_eq!(units(&file, "mesh/displacement"), "mm");
-    let stride = frames
+    // Stride 2 stores increments 1 and 3; finish adds the last one, 4: as
+    // VTKHDF 2.0 transient point data over the static mesh.
+    let increments = file.dataset("mesh/displacement_increment").unwrap();
+    assert_eq!(increments.read_raw::<u64>().unwrap(), [1, 3, 4]);
+    let stride = increments
         .attr(attr::DISPLACEMENT_STRIDE)
         .unwrap()
         .read_scalar::<u64>();
     assert_eq!(stride.unwrap(), 2);
-    let increments = file.dataset("mesh/displacement_increment").unwrap();
-    assert_eq!(increments.read_raw::<u64>().unwrap(), [1, 3, 4]);
+    let frames = g
+        .dataset(&format!("PointData/{}", vtkhdf::DISPLACEMENT.name))
+        .unwrap();
+    assert_eq!(frames.shape(), vec![3 * n, 3]);
+    assert_eq!(units(&file, "VTKHDF/PointData/displacement"), "mm");
     let frames = frames.read_raw::<f64>().unwrap();
     for (f, i) in [1, 3, 4].into_iter().enumerate() {
         assert!(same(
@@ -132,10 +135,29 @@ fn results_mesh_is_vtkhdf_and_frames_follow_the_stride() {
             &displacement(i, n)
         ));
     }
-    let last = g
-        .dataset(&format!("PointData/{}", vtkhdf::DISPLACEMENT.name))
+    let steps = g.group("Steps").unwrap();
+    let n_steps = steps.attr("NSteps").unwrap().read_scalar::<i64>().unwrap();
+    assert_eq!(n_steps, 3);
+    let times = steps.dataset("Values").unwrap().read_raw::<f64>().unwrap();
+    let history_time = file
+        .dataset("history/time")
+        .unwrap()
+        .read_raw::<f64>()
         .unwrap();
-    assert!(same(&last.read_raw::<f64>().unwrap(), &displacement(4, n)));
+    assert_eq!(times, [1, 3, 4].map(|i| history_time[i]));
+    let i64s = |name: &str| steps.dataset(name).unwrap().read_raw::<i64>().unwrap();
+    let n = n as i64;
+    assert_eq!(i64s("PointDataOffsets/displacement"), [0, n, 2 * n]);
+    assert_eq!(i64s("NumberOfParts"), [1, 1, 1]);
+    for static_offset in [
+        "PartOffsets",
+        "PointOffsets",
+        "CellOffsets",
+        "ConnectivityIdOffsets",
+        "CellDataOffsets/body",
+    ] {
+        assert_eq!(i64s(static_offset), [0, 0, 0], "{static_offset}");
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -166,11 +188,55 @@ fn results_h5dump_reads_the_file() {
             let out = h5dump(&["-a", "/schema"]).unwrap();
             let text = String::from_utf8_lossy(&out.stdout);
             assert!(
-                out.status.success() && text.contains("spp-result/1"),
+                out.status.success() && text.contains(schema::SCHEMA),
                 "{text}"
             );
         }
         Err(e) => eprintln!("h5dump not run ({e}); skipping the h5dump check"),
     }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Every dataset path of `loc`, recursively, as `/group/.../name`.
+fn dataset_paths(loc: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    for name in loc.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        match loc.group(&name) {
+            Ok(g) => dataset_paths(&g, &path, out),
+            Err(_) => out.push(path),
+        }
+    }
+}
+
+/// The dataset paths of the table in docs/results.md: the first cell of
+/// each row that starts with a path; "`/a/b`, `c`" names `/a/b` and `/a/c`.
+fn documented_paths() -> Vec<String> {
+    let doc = include_str!("../../../docs/results.md");
+    let table = &doc[doc.find("## Datasets").unwrap()..doc.find("### Patch offsets").unwrap()];
+    let mut out = Vec::new();
+    for row in table.lines().filter(|l| l.starts_with("| `/")) {
+        let cell = row.split('|').nth(1).unwrap();
+        let names: Vec<&str> = cell.split('`').skip(1).step_by(2).collect();
+        let first = names[0];
+        let group = &first[..first.rfind('/').unwrap()];
+        out.push(first.to_string());
+        out.extend(names[1..].iter().map(|n| format!("{group}/{n}")));
+    }
+    out
+}
+
+// docs/results.md lists every dataset a file with frames holds, and none
+// that it lacks.
+#[test]
+fn results_docs_list_exactly_the_datasets_of_a_file() {
+    let _serial = serial();
+    let dir = scratch("documented");
+    let file = File::open(write_run(&dir)).unwrap();
+    let mut found = Vec::new();
+    dataset_paths(&file, "", &mut found);
+    found.sort();
+    let mut documented = documented_paths();
+    documented.sort();
+    assert_eq!(found, documented);
     std::fs::remove_dir_all(dir).unwrap();
 }

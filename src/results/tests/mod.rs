@@ -123,7 +123,7 @@ fn results_round_trip_root_attributes_and_history() {
     let path = write_run(&dir);
     let file = File::open(&path).unwrap();
     let root = |name| read_string_attr(&file, name).unwrap();
-    assert_eq!(root(attr::SCHEMA), "spp-result/1");
+    assert_eq!(root(attr::SCHEMA), "spp-result/2");
     assert_eq!(root(attr::SOLVER_VERSION), env!("CARGO_PKG_VERSION"));
     assert!(!root(attr::GIT_COMMIT).is_empty());
     let created = root(attr::CREATED);
@@ -206,10 +206,11 @@ fn results_without_displacements_store_no_frames() {
     }
     let file = File::open(w.finish().unwrap()).unwrap();
     assert_eq!(
-        file.dataset("mesh/displacement").unwrap().shape(),
-        vec![0, mesh.n_nodes(), 3]
+        file.dataset("mesh/displacement_increment").unwrap().shape(),
+        vec![0]
     );
     assert!(file.dataset("VTKHDF/PointData/displacement").is_err());
+    assert!(file.group("VTKHDF/Steps").is_err());
     assert_eq!(
         file.dataset("patch/offsets")
             .unwrap()
