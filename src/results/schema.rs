@@ -130,15 +130,26 @@ pub mod patch {
 
     /// u64, n_increments + 1, `offsets[0] = 0`, non-decreasing.
     pub const OFFSETS: DatasetSpec = spec("offsets", "-");
+    /// u8, k: the pillar whose surface the point is on, 0 lower, 1 upper.
+    pub const PILLAR: DatasetSpec = spec("pillar", "-");
     /// u32, k: the slave-facet node nearest to the point.
     pub const NODE: DatasetSpec = spec("node", "-");
     /// f64, k x 3, mm: current position.
     pub const POSITION: DatasetSpec = spec("position", "mm");
-    /// f64, k, MPa: contact pressure (>= 0; adhesion makes it negative).
+    /// f64, k, mm^2: the area the point stands for (its force is weight x
+    /// traction).
+    pub const WEIGHT: DatasetSpec = spec("weight", "mm^2");
+    /// f64, k, MPa: compressive contact pressure (>= 0).
     pub const PRESSURE: DatasetSpec = spec("pressure", "MPa");
-    /// f64, k x 3, MPa: tangential traction on the lower pillar.
+    /// f64, k, MPa: net normal traction, the pressure less the adhesive
+    /// traction (negative where adhesion pulls).
+    pub const NORMAL_TRACTION: DatasetSpec = spec("normal_traction", "MPa");
+    /// f64, k x 3: outward unit normal of the opposite surface.
+    pub const NORMAL: DatasetSpec = spec("normal", "1");
+    /// f64, k x 3, MPa: traction vector on the point's pillar.
     pub const TRACTION: DatasetSpec = spec("traction", "MPa");
-    /// f64, k x 3, mm: slip increment, upper surface relative to lower.
+    /// f64, k x 3, mm: slip increment, the opposite surface relative to the
+    /// point's pillar.
     pub const SLIP: DatasetSpec = spec("slip", "mm");
     /// u8, k: [`super::STATE_CODES`].
     pub const STATE: DatasetSpec = spec("state", "-");

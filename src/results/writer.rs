@@ -77,9 +77,13 @@ struct Datasets {
 
 struct PatchDatasets {
     offsets: Dataset,
+    pillar: Dataset,
     node: Dataset,
     position: Dataset,
+    weight: Dataset,
     pressure: Dataset,
+    normal_traction: Dataset,
+    normal: Dataset,
     traction: Dataset,
     slip: Dataset,
     state: Dataset,
@@ -309,9 +313,13 @@ impl PatchDatasets {
         string_attr(&state, attr::STATE_CODES, schema::STATE_CODES)?;
         Ok(Self {
             offsets,
+            pillar: growing::<u8>(g, p::PILLAR, &[], PATCH_CHUNK)?,
             node: growing::<u32>(g, p::NODE, &[], PATCH_CHUNK)?,
             position: growing::<f64>(g, p::POSITION, &[3], PATCH_CHUNK)?,
+            weight: growing::<f64>(g, p::WEIGHT, &[], PATCH_CHUNK)?,
             pressure: growing::<f64>(g, p::PRESSURE, &[], PATCH_CHUNK)?,
+            normal_traction: growing::<f64>(g, p::NORMAL_TRACTION, &[], PATCH_CHUNK)?,
+            normal: growing::<f64>(g, p::NORMAL, &[3], PATCH_CHUNK)?,
             traction: growing::<f64>(g, p::TRACTION, &[3], PATCH_CHUNK)?,
             slip: growing::<f64>(g, p::SLIP, &[3], PATCH_CHUNK)?,
             state,
@@ -325,20 +333,33 @@ impl PatchDatasets {
             return Ok(());
         }
         let rows = |f: fn(&ContactPointRecord) -> [f64; 3]| pts.iter().map(f).collect::<Vec<_>>();
+        let values = |f: fn(&ContactPointRecord) -> f64| pts.iter().map(f).collect::<Array1<_>>();
+        let pillar: Array1<u8> = pts.iter().map(|p| p.pillar).collect();
         let node: Array1<u32> = pts.iter().map(|p| p.node).collect();
-        let pressure: Array1<f64> = pts.iter().map(|p| p.pressure).collect();
         let state: Array1<u8> = pts.iter().map(|p| p.state as u8).collect();
+        extend(&self.pillar, pillar.view())?;
         extend(&self.node, node.view())?;
-        extend(
-            &self.position,
-            ArrayView2::from(rows(|p| p.position).as_slice()),
-        )?;
-        extend(&self.pressure, pressure.view())?;
-        extend(
-            &self.traction,
-            ArrayView2::from(rows(|p| p.traction).as_slice()),
-        )?;
-        extend(&self.slip, ArrayView2::from(rows(|p| p.slip).as_slice()))?;
+        for (ds, f) in [
+            (
+                &self.position,
+                (|p| p.position) as fn(&ContactPointRecord) -> [f64; 3],
+            ),
+            (&self.normal, |p| p.normal),
+            (&self.traction, |p| p.traction),
+            (&self.slip, |p| p.slip),
+        ] {
+            extend(ds, ArrayView2::from(rows(f).as_slice()))?;
+        }
+        for (ds, f) in [
+            (
+                &self.weight,
+                (|p| p.weight) as fn(&ContactPointRecord) -> f64,
+            ),
+            (&self.pressure, |p| p.pressure),
+            (&self.normal_traction, |p| p.normal_traction),
+        ] {
+            extend(ds, values(f).view())?;
+        }
         extend(&self.state, state.view())
     }
 }

@@ -13,18 +13,34 @@ pub enum PointState {
     Slip = 2,
 }
 
-/// One contact integration point of the lower pillar's patch.
+/// One contact integration point, on either pillar's surface (each pillar's
+/// surface is the slave of one contact pass). Its force on its pillar is
+/// `weight * traction`, so the resultants on the lower pillar are
+/// `CN-vector = sum s weight normal_traction normal` and
+/// `CS-vector = sum s weight (traction - normal_traction normal)`, with
+/// s = +1 for points on the lower pillar and -1 for those on the upper.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPointRecord {
+    /// The pillar whose surface the point is on: 0 lower, 1 upper.
+    pub pillar: u8,
     /// The slave-facet node nearest to the point (a mesh node number).
     pub node: u32,
     /// Current position (mm).
     pub position: [f64; 3],
-    /// Contact pressure (MPa), >= 0 (adhesion makes it negative).
+    /// Area the point stands for (mm^2): its share of the pass weight,
+    /// Gauss weight and current area element.
+    pub weight: f64,
+    /// Compressive contact pressure (MPa), >= 0.
     pub pressure: f64,
-    /// Tangential traction vector (MPa) on the lower pillar.
+    /// Net normal traction t_N (MPa): the pressure less the adhesive
+    /// traction (negative where adhesion pulls).
+    pub normal_traction: f64,
+    /// Outward unit normal of the opposite surface at the point.
+    pub normal: [f64; 3],
+    /// Traction vector on the point's pillar (MPa), t_N normal + t_T.
     pub traction: [f64; 3],
-    /// Slip increment of this increment (mm), upper surface relative to lower.
+    /// Slip increment of this increment (mm), the opposite surface relative
+    /// to the point's pillar.
     pub slip: [f64; 3],
     pub state: PointState,
 }

@@ -97,35 +97,41 @@ fn record(
             Default::default(),
             |a: crate::contact::ContactResultants, b| a + b,
         );
-    let lower = &contact.pairs[0];
+    let x = problem.current_positions();
     let mut patch = Vec::new();
-    for (p, pt) in lower.assembly.points.iter().enumerate() {
-        let o = &pt.output;
-        let state = match o.state {
-            ContactState::Open => continue,
-            ContactState::Stick => PointState::Stick,
-            ContactState::Slip => PointState::Slip,
-        };
-        let (f, _, _) = lower
-            .pair
-            .slave
-            .integration_point(p, lower.pair.gauss_order);
-        let nodes = lower.pair.slave.faces[f];
-        let x = problem.current_positions();
-        let nearest = *nodes
-            .iter()
-            .min_by(|&&a, &&b| dist2(x[a], o.slave_point).total_cmp(&dist2(x[b], o.slave_point)))
-            .unwrap();
-        patch.push(ContactPointRecord {
-            node: nearest as u32,
-            position: o.slave_point,
-            pressure: o.pressure,
-            traction: o.traction,
-            // The slave is the lower pillar: the upper surface's slip
-            // relative to it is minus the slave's.
-            slip: o.slip_increment.map(|v| -v),
-            state,
-        });
+    for ps in &contact.pairs[..2] {
+        for (p, pt) in ps.assembly.points.iter().enumerate() {
+            let o = &pt.output;
+            let state = match o.state {
+                // An open point can still carry adhesive traction.
+                ContactState::Open if o.traction == [0.0; 3] => continue,
+                ContactState::Open => PointState::Open,
+                ContactState::Stick => PointState::Stick,
+                ContactState::Slip => PointState::Slip,
+            };
+            let (f, _, _) = ps.pair.slave.integration_point(p, ps.pair.gauss_order);
+            let nodes = ps.pair.slave.faces[f];
+            let nearest = *nodes
+                .iter()
+                .min_by(|&&a, &&b| {
+                    dist2(x[a], o.slave_point).total_cmp(&dist2(x[b], o.slave_point))
+                })
+                .unwrap();
+            patch.push(ContactPointRecord {
+                pillar: ps.pair.slave_body,
+                node: nearest as u32,
+                position: o.slave_point,
+                weight: o.weight,
+                pressure: o.pressure,
+                normal_traction: o.normal_traction,
+                normal: o.normal,
+                traction: o.traction,
+                // The opposite surface's slip relative to the point's pillar
+                // is minus the slave point's relative to the master.
+                slip: o.slip_increment.map(|v| -v),
+                state,
+            });
+        }
     }
     IncrementRecord {
         time: u / params.speed,

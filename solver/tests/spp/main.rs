@@ -55,11 +55,11 @@ fn peak_shear(records: &[IncrementRecord]) -> (usize, f64) {
         .fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a })
 }
 
-/// Pressure-weighted agreement of the slip directions of the pressed
+/// Pressure-weighted agreement of the slip directions of the pressed lower-pillar
 /// points: |sum p s/|s|| / sum p, 1 when all slip along one direction.
 fn slip_coherence(r: &IncrementRecord) -> f64 {
     let (mut sum, mut weight) = ([0.0; 3], 0.0);
-    for p in r.patch.iter().filter(|p| p.pressure > 0.0) {
+    for p in r.patch.iter().filter(|p| p.pillar == 0 && p.pressure > 0.0) {
         let n = p.slip.iter().map(|v| v * v).sum::<f64>().sqrt();
         if n > 0.0 {
             for (total, slip) in sum.iter_mut().zip(p.slip) {
@@ -76,7 +76,7 @@ fn mean_slip_z(r: &IncrementRecord) -> Option<f64> {
     let z: Vec<f64> = r
         .patch
         .iter()
-        .filter(|p| p.state == PointState::Slip)
+        .filter(|p| p.pillar == 0 && p.state == PointState::Slip)
         .map(|p| p.slip[2])
         .collect();
     (!z.is_empty()).then(|| z.iter().sum::<f64>() / z.len() as f64)
@@ -268,4 +268,60 @@ fn increment_length_does_not_change_the_path() {
         assert!((s1 - s2).abs() < 0.01 * s2, "shear {s1} vs {s2}");
         assert!((n1 - n2).abs() < 0.01 * n2, "normal {n1} vs {n2}");
     }
+}
+
+/// CN and CS of `r` rebuilt from its patch (docs/results.md): the points of
+/// both pillars, s = +1 on the lower and -1 on the upper, force w t.
+fn patch_resultants(r: &IncrementRecord) -> (f64, f64) {
+    let (mut cn, mut cs) = ([0.0; 3], [0.0; 3]);
+    for p in &r.patch {
+        let s = if p.pillar == 0 { 1.0 } else { -1.0 };
+        for i in 0..3 {
+            let normal = p.normal_traction * p.normal[i];
+            cn[i] += s * p.weight * normal;
+            cs[i] += s * p.weight * (p.traction[i] - normal);
+        }
+    }
+    let norm = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (norm(cn), norm(cs))
+}
+
+// The patch holds every point that carries a force, on both pillars, with
+// its area: CN and CS rebuild from it to 1e-9 (relative to the larger of
+// CN and 1e-6 N), with adhesion acting on it.
+#[test]
+fn the_patch_rebuilds_cn_and_cs_on_both_pillars() {
+    let params = SppParams {
+        adhesion: Some(spp_solver::contact::law::Adhesion {
+            work: 1.5e-3,
+            range: 0.05,
+        }),
+        ..coarse(1.0, 2.8, 0.4, Some(3.0))
+    };
+    let run = run(&params);
+    let (mut pillars, mut open_pulling) = ([0usize; 2], 0usize);
+    for r in &run.records {
+        let (cn, cs) = patch_resultants(r);
+        let scale = r.contact_normal_force.max(1e-6);
+        assert!(
+            (cn - r.contact_normal_force).abs() <= 1e-9 * scale
+                && (cs - r.contact_shear_force).abs() <= 1e-9 * scale,
+            "u = {}: CN {} from the patch {cn}, CS {} from the patch {cs}",
+            r.u,
+            r.contact_normal_force,
+            r.contact_shear_force
+        );
+        let active = r.patch.iter().filter(|p| p.state != PointState::Open);
+        assert_eq!(active.count(), r.n_contact as usize);
+        for p in &r.patch {
+            pillars[p.pillar as usize] += 1;
+            open_pulling += usize::from(p.normal_traction < p.pressure);
+        }
+    }
+    eprintln!(
+        "patch rows: {pillars:?} on the lower and upper pillar, {open_pulling} pulled by adhesion"
+    );
+    assert!(pillars[0] > 0 && pillars[1] > 0);
+    assert!(open_pulling > 0, "adhesion acts on the patch");
+    assert!(run.records.iter().any(|r| r.contact_normal_force > 0.05));
 }

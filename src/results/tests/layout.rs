@@ -18,9 +18,13 @@ fn results_patch_offsets_select_each_increments_points() {
     assert_eq!(offsets, [0, 0, 1, 4, 6, 7]);
     let k = 7;
     for (name, shape, unit) in [
+        ("pillar", vec![k], "-"),
         ("node", vec![k], "-"),
         ("position", vec![k, 3], "mm"),
+        ("weight", vec![k], "mm^2"),
         ("pressure", vec![k], "MPa"),
+        ("normal_traction", vec![k], "MPa"),
+        ("normal", vec![k, 3], "1"),
         ("traction", vec![k, 3], "MPa"),
         ("slip", vec![k, 3], "mm"),
         ("state", vec![k], "-"),

@@ -50,9 +50,13 @@ fn mesh() -> Mesh {
 fn point(i: usize, j: usize) -> ContactPointRecord {
     let (x, y) = (i as f64, j as f64);
     ContactPointRecord {
+        pillar: (j % 2) as u8,
         node: (10 * i + j) as u32,
         position: [x, y, 0.5],
+        weight: 0.01 * (x + 1.0),
         pressure: 0.1 * (y + 1.0),
+        normal_traction: 0.1 * (y + 1.0) - 0.05,
+        normal: [0.0, 0.0, 1.0],
         traction: [y, x, -0.25],
         slip: [0.0, 1e-3 * x, 1e-4 * y],
         state: [PointState::Open, PointState::Stick, PointState::Slip][j % 3],
