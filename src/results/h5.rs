@@ -16,7 +16,7 @@ use spp_solver::mesh::Mesh;
 /// of the cost of 9.
 const DEFLATE: u8 = 4;
 /// Nodes per chunk of a displacement frame (1.5 MiB of f64 at most).
-const FRAME_CHUNK_NODES: usize = 65_536;
+pub(super) const FRAME_CHUNK_NODES: usize = 65_536;
 
 /// The VTKHDF 2.0 UnstructuredGrid of the reference mesh: one partition,
 /// int64 ids, hexahedra (VTK type 12), `CellData/body`; the frames are

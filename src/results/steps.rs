@@ -6,15 +6,13 @@
 //! on the time slider. The group is made at the first frame: a run without
 //! frames keeps a static mesh.
 
-use super::h5::{extend, growing};
+use super::h5::{extend, growing, FRAME_CHUNK_NODES};
 use super::schema::vtkhdf;
 use hdf5::{Dataset, Group};
 use ndarray::{ArrayView, ArrayView1};
 
 /// Rows per chunk of the one-value-per-frame datasets.
 const STEP_CHUNK: usize = 64;
-/// Largest chunk of the frames, in rows (nodes): 1.5 MiB of f64.
-const FRAME_CHUNK_ROWS: usize = 65_536;
 
 /// Open handles of the frames and their `Steps` entries.
 pub(super) struct Steps {
@@ -33,7 +31,7 @@ impl Steps {
     /// Empty frames and `Steps` in the VTKHDF group `g` (`NSteps` 0).
     pub(super) fn create(g: &Group, n_nodes: usize) -> hdf5::Result<Steps> {
         let point_data = g.group(vtkhdf::POINT_DATA)?;
-        let chunk = n_nodes.clamp(1, FRAME_CHUNK_ROWS);
+        let chunk = n_nodes.clamp(1, FRAME_CHUNK_NODES);
         let displacement = growing::<f64>(&point_data, vtkhdf::DISPLACEMENT, &[3], chunk)?;
         let group = g.create_group(vtkhdf::STEPS)?;
         group
