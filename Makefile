@@ -29,6 +29,7 @@ lint:
 	scripts/check-solver-purity.sh
 	scripts/check-import-cycles.py src/lib.rs src/main.rs
 	scripts/check-function-length.py src/lib.rs src/main.rs solver/src/lib.rs
+	scripts/check-error-codes.py
 
 # Benchmarks of BENCHMARKS.md (release build, not part of the tests).
 bench: setup
