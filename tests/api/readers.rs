@@ -1,7 +1,8 @@
-//! A downloaded result file in the tools researchers open it with: VTK's
-//! vtkHDFReader (ParaView's reader) and PyVista, each showing every stored
-//! displacement frame at its time (tests/py/read_result.py, run with the
-//! packages of scripts/setup-python.sh).
+//! Downloaded results in the tools researchers open them with: a result
+//! file in VTK's vtkHDFReader (ParaView's reader) and PyVista, each showing
+//! every stored displacement frame at its time (tests/py/read_result.py),
+//! and a sweep file in examples/fig4.py; run with the packages of
+//! scripts/setup-python.sh.
 
 use crate::helpers::{spawn_app, temp_dir};
 use serde_json::json;
@@ -68,4 +69,40 @@ async fn a_downloaded_result_opens_in_vtk_and_pyvista_with_every_frame() {
     println!("{stdout}");
     assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.contains("2 frames"), "{stdout}");
+}
+
+#[tokio::test]
+async fn examples_fig4_plots_a_downloaded_sweep_file() {
+    let root = temp_dir();
+    let app = spawn_app(root.path(), 2).await;
+    let spec = json!({"name": "fig4", "base": {"lx": 1.0, "mesh_size": 1.0, "u_max": 0.02},
+                      "grid": {"hc": [4.8, 3.8, 2.8, 1.8, 0.8]}});
+    let (sweep, _) = app.submit(&spec).await;
+    let done = app.wait_done(sweep, Duration::from_secs(120)).await;
+    assert_eq!(done["counts"]["succeeded"], 5, "{done}");
+    let r = app.get(&format!("/v1/sweeps/{sweep}/results.h5")).await;
+    assert_eq!(r.status(), 200);
+    let (file, png) = (root.path().join("sweep.h5"), root.path().join("fig4.png"));
+    std::fs::write(&file, r.bytes().await.unwrap()).unwrap();
+    let out = Command::new(python())
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/fig4.py"))
+        .args([&file, &png])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("5 heights of contact, H_c = [4.8, 3.8, 2.8, 1.8, 0.8] mm"),
+        "{stdout}"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(
+        bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000,
+        "{} bytes",
+        bytes.len()
+    );
 }
