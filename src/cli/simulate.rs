@@ -106,8 +106,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         s.max_penetration, s.max_kinetic_energy, s.pattern_rebuilds
     );
     println!(
-        "driver work {:.4e} N mm  damping dissipated {:.4e} N mm",
-        s.driver_work, s.damping_energy
+        "driver work {:.4e} N mm  friction {:.4e}  damping {:.4e}  integrator {:.4e}  unaccounted {:.4e} N mm",
+        s.driver_work, s.friction_energy, s.damping_energy, s.integrator_energy, s.unaccounted_energy
     );
     println!(
         "factorizations {}  GMRES iterations {}  LU analyses {} ({} new orderings)  floored pivots {}",

@@ -94,7 +94,7 @@ impl Column {
 
 /// The f64 columns of `/history`, each a 1-D dataset of n_increments.
 #[rustfmt::skip] // one column a line: the table reads like docs/results.md
-pub const HISTORY_F64: [Column; 14] = [
+pub const HISTORY_F64: [Column; 19] = [
     Column { name: "time", units: "s", meaning: "time = u / driving speed", value: |r| r.time },
     Column { name: "u", units: "mm", meaning: "driver displacement of the top face in y", value: |r| r.u },
     Column { name: "u_contact", units: "mm", meaning: "u from first contact; NaN before contact", value: |r| r.u_contact },
@@ -107,13 +107,25 @@ pub const HISTORY_F64: [Column; 14] = [
     Column { name: "contact_area", units: "mm^2", meaning: "contact area", value: |r| r.contact_area },
     Column { name: "stick_fraction", units: "1", meaning: "fraction of contact points that stick", value: |r| r.stick_fraction },
     Column { name: "kinetic_energy", units: "N mm", meaning: "kinetic energy at the increment end; ~0 when quasi-static", value: |r| r.kinetic_energy },
-    Column { name: "damping_energy", units: "N mm", meaning: "energy dissipated by the snap damping since the start", value: |r| r.damping_energy },
+    Column { name: "damping_energy", units: "N mm", meaning: "work of the bodies against the snap damping since the start", value: |r| r.damping_energy },
+    Column { name: "driver_work", units: "N mm", meaning: "work of the driver on the top face since the start", value: |r| r.driver_work },
+    Column { name: "strain_energy", units: "N mm", meaning: "elastic energy stored in both bodies", value: |r| r.strain_energy },
+    Column { name: "contact_energy", units: "N mm", meaning: "energy stored in the contact interfaces", value: |r| r.contact_energy },
+    Column { name: "friction_energy", units: "N mm", meaning: "energy dissipated by friction since the start", value: |r| r.friction_energy },
+    Column { name: "integrator_energy", units: "N mm", meaning: "energy dissipated by the time integrator since the start", value: |r| r.integrator_energy },
     Column { name: "max_penetration", units: "mm", meaning: "largest penetration left by the contact penalty", value: |r| r.max_penetration },
 ];
 
 /// Columns added to `/history` after the first files: a reader accepts
 /// files without them.
-pub const ADDED_HISTORY_F64: [&str; 1] = ["damping_energy"];
+pub const ADDED_HISTORY_F64: [&str; 6] = [
+    "damping_energy",
+    "driver_work",
+    "strain_energy",
+    "contact_energy",
+    "friction_energy",
+    "integrator_energy",
+];
 
 /// `/history/n_contact` (u32, n_increments): points in stick or slip.
 pub const N_CONTACT: DatasetSpec = spec("n_contact", "-");

@@ -33,7 +33,8 @@
 
 use super::dual::{dot, scale, sub, tangential_part, vals, Dual, Real, V3};
 use super::law::{
-    adhesive_traction, compressive_pressure, friction_return_map, ContactState, InterfaceLaw,
+    adhesive_potential, adhesive_traction, compressive_pressure, friction_return_map, ContactState,
+    InterfaceLaw,
 };
 use super::projection::{project_on_facet, refine_dual};
 use super::surface::{facet_normal, facet_point, facet_shape, facet_tangents};
@@ -98,6 +99,15 @@ pub struct PointOutput {
     pub slave_point: [f64; 3],
     /// Natural coordinates of the closest point on the master facet.
     pub master_xi: [f64; 2],
+    /// Energy the interface stores at the point per unit area (N/mm):
+    /// p^2 / (2 eps_N) + |t_T|^2 / (2 eps_T) + the adhesive potential
+    /// (pure penalty; with an Uzawa multiplier the first term is not an
+    /// energy of the point alone).
+    pub stored_energy: f64,
+    /// Energy per unit area (N/mm) that friction dissipates if this state
+    /// is committed: the return map's slip |t_T| (|t_trial| - |t_T|) / eps_T,
+    /// zero in stick.
+    pub slip_dissipation: f64,
 }
 
 /// Residual (internal-force convention, see the module docs) and tangent
@@ -198,10 +208,13 @@ pub(crate) fn traction_at(input: &KernelInput, law: &InterfaceLaw) -> PointTract
         ..PointOutput::default()
     };
     let zero = [D::cst(0.0); 3];
+    let mut trial = 0.0;
     let (t_t, state) = match h.anchor {
         Some(xa) if p.v > 0.0 => {
             let x_a = facet_point(&xm, D::cst(xa[0]), D::cst(xa[1]));
-            friction_return_map(tangential_part(n, sub(x_s, x_a)), p, law)
+            let g_t = tangential_part(n, sub(x_s, x_a));
+            trial = law.penalty_tangential * super::dual::norm(vals(g_t));
+            friction_return_map(g_t, p, law)
         }
         // No history: no tangential gap in this increment.
         None if p.v > 0.0 => (zero, ContactState::Stick),
@@ -215,6 +228,17 @@ pub(crate) fn traction_at(input: &KernelInput, law: &InterfaceLaw) -> PointTract
     out.state = state;
     out.tangential_traction = vals(t_t);
     out.traction = vals(traction);
+    let t_mag = super::dual::norm(out.tangential_traction);
+    out.stored_energy = adhesive_potential(gap.v, law);
+    if law.penalty_normal > 0.0 {
+        out.stored_energy += p.v * p.v / (2.0 * law.penalty_normal);
+    }
+    if law.penalty_tangential > 0.0 {
+        out.stored_energy += t_mag * t_mag / (2.0 * law.penalty_tangential);
+        if state == ContactState::Slip {
+            out.slip_dissipation = t_mag * (trial - t_mag).max(0.0) / law.penalty_tangential;
+        }
+    }
     PointTraction {
         area,
         fade,

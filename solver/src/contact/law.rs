@@ -95,6 +95,27 @@ pub fn adhesive_traction<T: Real>(gap: T, law: &InterfaceLaw) -> T {
     }
 }
 
+/// Adhesive potential phi(g) (N/mm, energy per area) with phi' = a and
+/// phi = 0 beyond the range: -W at g = 0 (the work of separation), and
+/// -W + sigma_0 g below (the traction is constant there). With the penalty
+/// energy it is the energy the interface stores at a point.
+pub fn adhesive_potential(gap: f64, law: &InterfaceLaw) -> f64 {
+    let Some(Adhesion { work, range }) = law.adhesion else {
+        return 0.0;
+    };
+    let sigma0 = 2.0 * work / range;
+    if gap <= 0.0 {
+        -work + sigma0 * gap
+    } else if gap < range {
+        // -integral from g to delta of a: with s = g / delta,
+        // -sigma0 delta [(1 - s) - (1 - s^3) + (1 - s^4) / 2].
+        let s = gap / range;
+        -sigma0 * range * (s.powi(3) - s + 0.5 * (1.0 - s.powi(4)))
+    } else {
+        0.0
+    }
+}
+
 /// Largest adhesive range (mm): points with a gap below it carry traction.
 pub fn adhesive_range(law: &InterfaceLaw) -> f64 {
     law.adhesion.map_or(0.0, |a| a.range)
@@ -227,6 +248,15 @@ mod tests {
         assert!((sum - w).abs() < 1e-14 * w);
         assert_eq!(adhesive_traction(-1e-4, &l), 2.0 * w / d);
         assert_eq!(adhesive_traction(2e-3, &l), 0.0);
+        // The potential: -W at contact, its derivative the traction.
+        assert!((adhesive_potential(0.0, &l) + w).abs() < 1e-15 * w);
+        assert_eq!(adhesive_potential(d, &l), 0.0);
+        for g in [-2e-4, 1e-4, 0.5e-3, 0.9e-3] {
+            let h = 1e-9;
+            let fd = (adhesive_potential(g + h, &l) - adhesive_potential(g - h, &l)) / (2.0 * h);
+            let a = adhesive_traction(g, &l);
+            assert!((fd - a).abs() < 1e-6 * 2.0 * w / d, "g {g}: {fd} vs {a}");
+        }
         let g = Dual::<1>::variable(0.3e-3, 0);
         let a = adhesive_traction(g, &l);
         let s = 0.3;

@@ -5,6 +5,7 @@
 //! only when a new coupling appears).
 
 use crate::assembly::DofMap;
+use crate::contact::kernel::PointOutput;
 use crate::contact::projection::FacetProjection;
 use crate::contact::{
     assign, commit, evaluate_assigned, plan_segments, reexpress_history, resultants,
@@ -63,6 +64,9 @@ pub struct ContactSet {
     /// How often the union pattern was rebuilt (each costs a new symbolic
     /// factorization).
     pub pattern_rebuilds: usize,
+    /// Energy dissipated by friction up to the last commit (N mm): the sum
+    /// over committed increments and points of weight * slip dissipation.
+    pub friction_energy: f64,
 }
 
 impl ContactSet {
@@ -86,6 +90,7 @@ impl ContactSet {
             union: None,
             groups: Vec::new(),
             pattern_rebuilds: 0,
+            friction_energy: 0.0,
         }
     }
 
@@ -261,6 +266,10 @@ impl ContactSet {
     /// evaluation, which was at the converged state) and keep the facet
     /// assignment for the next increment.
     pub fn commit(&mut self, x: &[[f64; 3]]) {
+        self.friction_energy += self
+            .points()
+            .map(|o| o.weight * o.slip_dissipation)
+            .sum::<f64>();
         for ps in &mut self.pairs {
             commit(&ps.pair, x, &mut ps.states, &self.params, &ps.assembly);
             ps.committed_assignment.clone_from(&ps.assignment);
@@ -305,6 +314,19 @@ impl ContactSet {
             .iter()
             .map(|ps| resultants(&ps.pair, &ps.assembly, body))
             .fold(ContactResultants::default(), |a, b| a + b)
+    }
+
+    /// Energy the interfaces store at the last evaluation (N mm): the
+    /// penalty springs, normal and tangential, and the adhesive potential.
+    pub fn stored_energy(&self) -> f64 {
+        self.points().map(|o| o.weight * o.stored_energy).sum()
+    }
+
+    /// The outputs of every slave point of every pair, last evaluation.
+    fn points(&self) -> impl Iterator<Item = &PointOutput> {
+        self.pairs
+            .iter()
+            .flat_map(|ps| ps.assembly.points.iter().map(|r| &r.output))
     }
 
     /// Largest penetration (mm) over all pairs at the last evaluation.

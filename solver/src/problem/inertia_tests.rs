@@ -14,11 +14,15 @@ const T: f64 = 2.0;
 
 /// A unit cube of 2 x 2 x 2 elements whose every node is driven 0.3 mm in y
 /// (a rigid translation at 0.15 mm/s): with the damping reference at rest
-/// the relative speed is w = 0.15 and backward Euler dissipates exactly
-/// alpha m w^2 T; with the reference moving along, nothing.
+/// the relative speed is w = 0.15 and the damping force alpha m w acts from
+/// the first increment on; its trapezoidal work over the 8 increments is
+/// alpha m w^2 T less half of the first increment's share (the force
+/// starts from zero at rest): 15/16 of it. With the reference moving
+/// along, nothing. Kinetic energy m w^2 / 2, and backward Euler's own
+/// dissipation (the inertial work not stored) that of the start, m w^2 / 2.
 #[test]
 fn damping_dissipates_alpha_m_w2_t_for_a_drift_against_the_reference() {
-    for (reference_moves, expected) in [(false, 1.0), (true, 0.0)] {
+    for (reference_moves, expected) in [(false, 15.0 / 16.0), (true, 0.0)] {
         let mesh = block([0.0; 3], [1.0; 3], [2, 2, 2]);
         let all: Vec<usize> = (0..mesh.n_nodes()).collect();
         let mut bc: Vec<_> = prescribe(&all, 1, 0.3).collect();
@@ -48,6 +52,8 @@ fn damping_dissipates_alpha_m_w2_t_for_a_drift_against_the_reference() {
         // Kinetic energy of the steady translation: m w^2 / 2.
         let ke = p.inertia.as_ref().unwrap().kinetic_energy;
         assert!((ke - 0.5 * m * w * w).abs() < 1e-14, "{ke}");
+        let numerical = p.inertia.as_ref().unwrap().integrator_energy;
+        assert!((numerical - 0.5 * m * w * w).abs() < 1e-14, "{numerical}");
     }
 }
 

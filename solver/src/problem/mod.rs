@@ -61,8 +61,23 @@ pub struct Inertia {
     /// body's support (`reference` per unit load factor).
     pub damping: f64,
     reference: Vec<f64>,
-    /// Energy dissipated by that damping up to the last commit (N mm).
+    /// Work the bodies have done against the damping forces up to the last
+    /// commit (N mm): the energy the damping dissipates (alpha m w^2 per
+    /// unit time, w the velocity relative to the support) plus its work on
+    /// the support's motion (alpha m w . v_ref; in the SPP below 3e-5 of
+    /// the driver's work before the snap, negative while the top pillar
+    /// lags the driver).
     pub damping_energy: f64,
+    /// Work of the inertial forces up to the last commit not stored as
+    /// kinetic energy (N mm): backward Euler's numerical damping. Works
+    /// here are trapezoidal, (f_n + f_{n+1}) / 2 . du, as the driver's is,
+    /// so that the balance of a run errs only by the rule's O(du^3) per
+    /// increment.
+    pub integrator_energy: f64,
+    /// Inertial and damping forces per dof at the last commit (N).
+    inertial_force_n: Vec<f64>,
+    damping_force_n: Vec<f64>,
+    inertial_work: f64,
 }
 
 impl Inertia {
@@ -73,6 +88,34 @@ impl Inertia {
             .get(d)
             .map_or(0.0, |r| r / self.time_per_load_factor);
         (u - self.u_n[d]) / dt - v_ref
+    }
+
+    /// Moves the dynamic history to the converged state `full` at `lambda`
+    /// and accumulates the kinetic energy and the works of this increment.
+    fn commit(&mut self, lambda: f64, full: &[f64]) {
+        let dt = (lambda - self.lambda_n) * self.time_per_load_factor;
+        let (mut ke, mut inertial, mut damping) = (0.0, 0.0, 0.0);
+        for (d, &u) in full.iter().enumerate() {
+            let (mut v, mut f_inertial, mut f_damping) = (0.0, 0.0, 0.0);
+            if dt > 0.0 {
+                v = (u - self.u_n[d]) / dt;
+                f_inertial = self.mass[d] * (v - self.v_n[d]) / dt;
+                f_damping = self.damping * self.mass[d] * self.relative_velocity(d, u, dt);
+            }
+            let du = u - self.u_n[d];
+            inertial += 0.5 * (self.inertial_force_n[d] + f_inertial) * du;
+            damping += 0.5 * (self.damping_force_n[d] + f_damping) * du;
+            self.inertial_force_n[d] = f_inertial;
+            self.damping_force_n[d] = f_damping;
+            self.v_n[d] = v;
+            ke += 0.5 * self.mass[d] * v * v;
+        }
+        self.inertial_work += inertial;
+        self.damping_energy += damping;
+        self.kinetic_energy = ke;
+        self.integrator_energy = self.inertial_work - ke;
+        self.u_n.copy_from_slice(full);
+        self.lambda_n = lambda;
     }
 }
 
@@ -95,6 +138,8 @@ pub struct Problem<M> {
     u_full: Vec<f64>,
     f_int: Vec<f64>,
     lambda: f64,
+    /// Elastic energy of the solid at the last evaluation (N mm).
+    strain_energy: f64,
     force_scale: f64,
     round_off: f64,
     /// Solid tangent on the solid pattern, when contact needs a union pattern.
@@ -131,6 +176,7 @@ impl<M: Hyperelastic> Problem<M> {
             u_full: vec![0.0; n_dofs],
             f_int: vec![0.0; n_dofs],
             lambda: 0.0,
+            strain_energy: 0.0,
             force_scale: 0.0,
             round_off: 0.0,
             solid_tangent: None,
@@ -166,6 +212,10 @@ impl<M: Hyperelastic> Problem<M> {
             damping: 0.0,
             reference: Vec::new(),
             damping_energy: 0.0,
+            integrator_energy: 0.0,
+            inertial_force_n: vec![0.0; n],
+            damping_force_n: vec![0.0; n],
+            inertial_work: 0.0,
         });
         self
     }
@@ -210,6 +260,11 @@ impl<M: Hyperelastic> Problem<M> {
     /// Current nodal positions X + u at the last evaluation.
     pub fn current_positions(&self) -> Vec<[f64; 3]> {
         current_positions(&self.mesh, &self.u_full)
+    }
+
+    /// Elastic energy stored in the solid at the last evaluation (N mm).
+    pub fn strain_energy(&self) -> f64 {
+        self.strain_energy
     }
 
     /// Load factor of the last evaluation.
@@ -276,7 +331,7 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
             (Some(_), false) => None,
             (None, _) => tangent.as_deref_mut(),
         };
-        let (_, round_off) = self.assembler.assemble(
+        let (strain_energy, round_off) = self.assembler.assemble(
             &self.mesh,
             &self.material,
             self.formulation,
@@ -285,6 +340,7 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
             solid_target,
         )?;
         self.lambda = lambda;
+        self.strain_energy = strain_energy;
         if let Some(contact) = &mut self.contact {
             let x = current_positions(&self.mesh, &self.u_full);
             contact.add_forces(&x, &mut self.f_int);
@@ -370,25 +426,7 @@ impl<M: Hyperelastic> IncrementalSystem for Problem<M> {
             contact.commit(&current_positions(&self.mesh, &full));
         }
         if let Some(inertia) = &mut self.inertia {
-            let dt = (lambda - inertia.lambda_n) * inertia.time_per_load_factor;
-            let (mut ke, mut dissipated) = (0.0, 0.0);
-            for d in 0..full.len() {
-                let v = if dt > 0.0 {
-                    (full[d] - inertia.u_n[d]) / dt
-                } else {
-                    0.0
-                };
-                if dt > 0.0 && inertia.damping > 0.0 {
-                    let w = inertia.relative_velocity(d, full[d], dt);
-                    dissipated += inertia.damping * inertia.mass[d] * w * w * dt;
-                }
-                inertia.v_n[d] = v;
-                ke += 0.5 * inertia.mass[d] * v * v;
-            }
-            inertia.damping_energy += dissipated;
-            inertia.u_n.copy_from_slice(&full);
-            inertia.lambda_n = lambda;
-            inertia.kinetic_energy = ke;
+            inertia.commit(lambda, &full);
         }
     }
 }

@@ -74,6 +74,23 @@ pub struct IncrementRecord {
     pub kinetic_energy: f64,
     /// Energy dissipated by the snap damping since the start (N mm).
     pub damping_energy: f64,
+    /// Work the driver has done on the top face since the start (N mm):
+    /// the trapezoidal integral of F_s du. The energy balance of the run is
+    /// driver_work = strain_energy + contact_energy + kinetic_energy +
+    /// friction_energy + damping_energy + integrator_energy, up to the
+    /// discretization in time.
+    pub driver_work: f64,
+    /// Elastic energy stored in both bodies (N mm).
+    pub strain_energy: f64,
+    /// Energy stored in the interfaces (N mm): the normal and tangential
+    /// penalty springs and the adhesive potential (negative where adhesion
+    /// holds).
+    pub contact_energy: f64,
+    /// Energy dissipated by friction since the start (N mm).
+    pub friction_energy: f64,
+    /// Energy dissipated by the time integrator itself (backward Euler's
+    /// numerical damping) since the start (N mm).
+    pub integrator_energy: f64,
     /// Largest penetration left by the penalty over the contact points (mm).
     pub max_penetration: f64,
     /// The contact patch of this increment.
@@ -81,6 +98,18 @@ pub struct IncrementRecord {
 }
 
 impl IncrementRecord {
+    /// The driver's work not found in the stored or dissipated energies
+    /// (N mm): the balance's error, from the time discretization and the
+    /// snap's impacts (docs/results.md, "Energy balance").
+    pub fn unaccounted_energy(&self) -> f64 {
+        self.driver_work
+            - self.strain_energy
+            - self.contact_energy
+            - self.kinetic_energy
+            - self.friction_energy
+            - self.damping_energy
+            - self.integrator_energy
+    }
     /// CS/CN, NaN without contact force.
     pub fn cs_over_cn(&self) -> f64 {
         if self.contact_normal_force > 0.0 {

@@ -53,6 +53,12 @@ pub struct SppSummary {
     /// did on the top face (N mm, the integral of reaction . du).
     pub damping_energy: f64,
     pub driver_work: f64,
+    /// Energy dissipated by friction and by the time integrator (N mm), and
+    /// the driver's work unaccounted for at the end (see
+    /// [`IncrementRecord::unaccounted_energy`]).
+    pub friction_energy: f64,
+    pub integrator_energy: f64,
+    pub unaccounted_energy: f64,
     /// Symbolic factorizations caused by new contact couplings.
     pub pattern_rebuilds: usize,
     /// Numeric factorizations (lagged solver; Newton iterations with LU).
@@ -146,6 +152,15 @@ fn record(
         newton_iterations: report.iterations as u32,
         kinetic_energy: problem.inertia.as_ref().map_or(0.0, |i| i.kinetic_energy),
         damping_energy: problem.inertia.as_ref().map_or(0.0, |i| i.damping_energy),
+        // Accumulated by the run's observer, which sees the previous record.
+        driver_work: 0.0,
+        strain_energy: problem.strain_energy(),
+        contact_energy: contact.stored_energy(),
+        friction_energy: contact.friction_energy,
+        integrator_energy: problem
+            .inertia
+            .as_ref()
+            .map_or(0.0, |i| i.integrator_energy),
         max_penetration: contact.max_penetration(),
         patch,
     }
@@ -370,7 +385,11 @@ impl RunProgress<'_> {
         if let Some(prev) = self.run.records.last() {
             s.driver_work += 0.5 * (rec.shear_force() + prev.shear_force()) * (rec.u - prev.u);
         }
+        rec.driver_work = s.driver_work;
         s.damping_energy = rec.damping_energy;
+        s.friction_energy = rec.friction_energy;
+        s.integrator_energy = rec.integrator_energy;
+        s.unaccounted_energy = rec.unaccounted_energy();
         s.increments += 1;
         s.newton_iterations += report.iterations;
         s.failed_newton_iterations += report.failed_iterations;

@@ -2,6 +2,8 @@
 //! (SPEC section 5) and its trends. One test binary; coarse meshes only
 //! (s = 0.75 mm in the pillars, substrate elements up to 2 mm).
 
+mod energy;
+
 use spp_solver::mesh::SppGeometry;
 use spp_solver::nonlinear::Control;
 use spp_solver::spp::record::{IncrementRecord, PointState};
@@ -94,6 +96,7 @@ fn spp_run_to_separation_shows_the_papers_features() {
         s.increments, s.newton_iterations, s.separated, s.final_u, s.max_penetration, s.max_kinetic_energy
     );
     assert!(s.separated, "the run stops by itself after separation");
+    energy::check_the_balance(r);
 
     // B: an interior maximum of the (quasi-static) shear force, then a drop
     // below 10% of it as the pillars slip past and separate.

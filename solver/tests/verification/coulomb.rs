@@ -22,8 +22,20 @@ const SLIDE: f64 = 0.25;
 /// once the slip directions have turned from the radial ones the press left.
 const STEADY: f64 = 0.05;
 
-/// Per full-slip increment: (slide, tangential reaction / (mu N), CS/CN / mu).
-fn slide(mu: f64) -> Vec<(f64, f64, f64)> {
+/// One full-slip increment of the slide.
+struct Row {
+    /// Slide of the top face (mm).
+    slide: f64,
+    /// Tangential reaction / (mu N).
+    force: f64,
+    /// CS/CN / mu.
+    ratio: f64,
+    /// CS (N) and the friction energy dissipated so far (N mm).
+    cs: f64,
+    friction_energy: f64,
+}
+
+fn slide(mu: f64) -> Vec<Row> {
     // Penalties 50 E / h (normal and tangential): penetration p / eps_N is
     // about 3e-5 mm, 0.3% of the press; it does not enter Coulomb's ratio.
     let (mut p, u, top) = pressed_block_on_flat(|eps| coulomb(eps, eps, mu).law, SLIDE);
@@ -36,11 +48,13 @@ fn slide(mu: f64) -> Vec<(f64, f64, f64)> {
         penetration = penetration.max(c.max_penetration());
         if res.active_points > 0 && res.stick_points == 0 {
             let ratio = res.contact_shear_force() / res.contact_normal_force();
-            out.push((
-                SLIDE * r.load_factor,
-                reaction[1].abs() / (mu * reaction[2].abs()),
-                ratio / mu,
-            ));
+            out.push(Row {
+                slide: SLIDE * r.load_factor,
+                force: reaction[1].abs() / (mu * reaction[2].abs()),
+                ratio: ratio / mu,
+                cs: res.contact_shear_force(),
+                friction_energy: c.friction_energy,
+            });
         }
         Control::Continue
     };
@@ -67,21 +81,46 @@ fn block_slid_far_beyond_the_stick_limit_carries_mu_times_the_normal_force() {
     for mu in [0.2, 0.6] {
         let t = Instant::now();
         let rows = slide(mu);
-        for (s, force, ratio) in &rows {
-            eprintln!("  slide {s:.3} mm: Q / (mu N) = {force:.5}, CS / CN / mu = {ratio:.6}");
+        for r in &rows {
+            eprintln!(
+                "  slide {:.3} mm: Q / (mu N) = {:.5}, CS / CN / mu = {:.6}, friction energy {:.5e} N mm",
+                r.slide, r.force, r.ratio, r.friction_energy
+            );
         }
         eprintln!(
             "coulomb mu = {mu}: {} full-slip increments, {:.1} s",
             rows.len(),
             t.elapsed().as_secs_f64()
         );
-        let steady: Vec<_> = rows.into_iter().filter(|r| r.0 >= STEADY).collect();
+        let steady: Vec<_> = rows.into_iter().filter(|r| r.slide >= STEADY).collect();
         assert!(
             steady.len() >= 3,
             "steady full slip in only {} increments",
             steady.len()
         );
-        for (s, force, ratio) in steady {
+        // Required: in steady sliding every point slides as far as the top
+        // face, so over the steady stretch the return map dissipates the
+        // integral of CS ds within 1% (per increment the ratio swings by
+        // 2%, with the blocks' shear as the block crosses mesh lines).
+        // Without the dissipation the ratio is 0.
+        let work: f64 = steady
+            .windows(2)
+            .map(|w| 0.5 * (w[0].cs + w[1].cs) * (w[1].slide - w[0].slide))
+            .sum();
+        let (first, last) = (&steady[0], &steady[steady.len() - 1]);
+        let ratio = (last.friction_energy - first.friction_energy) / work;
+        eprintln!(
+            "coulomb mu = {mu}: friction dissipation / integral CS ds = {ratio:.5} over {:.3}..{:.3} mm",
+            first.slide, last.slide
+        );
+        assert!((ratio - 1.0).abs() < 0.01, "dissipation / work = {ratio}");
+        for Row {
+            slide: s,
+            force,
+            ratio,
+            ..
+        } in steady
+        {
             // Required: the reaction is mu N within 2% (tilted normals
             // of the deformed surface and the block's tilt move a little of the
             // normal force into y).

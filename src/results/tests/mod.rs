@@ -78,6 +78,11 @@ fn record(i: usize) -> IncrementRecord {
         newton_iterations: 3 + i as u32,
         kinetic_energy: 1e-9 * x,
         damping_energy: 1e-8 * x,
+        driver_work: 0.5 * x,
+        strain_energy: 0.4 * x,
+        contact_energy: 1e-3 * x,
+        friction_energy: 0.09 * x,
+        integrator_energy: 1e-7 * x,
         max_penetration: 1e-3 * x,
         patch: (0..N_POINTS[i]).map(|j| point(i, j)).collect(),
     }
