@@ -4,6 +4,7 @@
 mod adhesion;
 mod common;
 mod contact_tangent;
+mod convex;
 mod coulomb;
 mod hertz;
 mod locking;
