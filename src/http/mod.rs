@@ -23,6 +23,7 @@ mod routes;
 pub mod serve;
 mod state;
 mod sweeps;
+mod telemetry;
 mod views;
 mod worker_api;
 mod worker_lease;

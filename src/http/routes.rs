@@ -2,7 +2,7 @@
 //! and the list of (method, path) it describes.
 
 use super::{
-    auth, discrepancy, files, guard, health, jobs, metrics, model, sweeps, worker_api,
+    auth, discrepancy, files, guard, health, jobs, metrics, model, sweeps, telemetry, worker_api,
     worker_lease, ApiError, AppState,
 };
 use axum::extract::DefaultBodyLimit;
@@ -119,5 +119,9 @@ pub fn router(state: AppState, access: auth::Access) -> Router {
             )
         })
         .layer(middleware::map_response(guard::json_errors))
+        .layer(middleware::from_fn_with_state(
+            state.http_metrics.clone(),
+            telemetry::count_request,
+        ))
         .with_state(state)
 }

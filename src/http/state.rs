@@ -18,6 +18,8 @@ pub struct AppState {
     pub workflows: Arc<WorkflowHandle>,
     /// Permits of downloads built on request.
     pub heavy: limits::HeavyDownloads,
+    /// Requests answered, for `/metrics`.
+    pub http_metrics: super::telemetry::HttpMetrics,
 }
 
 impl AppState {
@@ -28,6 +30,7 @@ impl AppState {
             settings: Arc::new(settings),
             pool,
             workflows: Default::default(),
+            http_metrics: Default::default(),
         }
     }
 }

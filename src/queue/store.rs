@@ -213,13 +213,22 @@ pub async fn state_counts(
         .collect())
 }
 
-/// Number of solves and their summed wall time (s), reused results excluded.
-pub async fn solve_totals(pool: &SqlitePool) -> Result<(i64, f64), sqlx::Error> {
-    sqlx::query_as(
-        "SELECT COUNT(*), COALESCE(SUM(solve_seconds), 0.0) FROM jobs \
-         WHERE state = 'succeeded' AND reused_from IS NULL",
+/// Number of succeeded jobs whose result is a twin's (content-hash reuse).
+pub async fn reused_count(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar(
+        "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded' AND reused_from IS NOT NULL",
     )
     .fetch_one(pool)
+    .await
+}
+
+/// Wall time (s) of every solve of a succeeded job, reused results excluded.
+pub async fn solve_seconds(pool: &SqlitePool) -> Result<Vec<f64>, sqlx::Error> {
+    sqlx::query_scalar(
+        "SELECT COALESCE(solve_seconds, 0.0) FROM jobs \
+         WHERE state = 'succeeded' AND reused_from IS NULL",
+    )
+    .fetch_all(pool)
     .await
 }
 

@@ -93,7 +93,7 @@ async fn sigkill_mid_job_then_restart_completes_every_job_once() {
     assert!(entry.get("jobs").is_none(), "{entry}");
     let metrics = app.get("/metrics").await.text().await.unwrap();
     assert!(
-        metrics.contains("spp_jobs_succeeded 3\n")
+        metrics.contains("spp_jobs{state=\"succeeded\"} 3\n")
             && metrics.contains("spp_solve_seconds_count 3\n"),
         "{metrics}"
     );

@@ -177,7 +177,10 @@ async fn submit_poll_download_and_open_the_hdf5() {
     assert_eq!(r.bytes().await.unwrap(), bytes);
     let metrics = app.get("/metrics").await.text().await.unwrap();
     assert!(metrics.contains("spp_solve_seconds_count 2\n"), "{metrics}");
-    assert!(metrics.contains("spp_jobs_succeeded 3\n"), "{metrics}");
+    assert!(
+        metrics.contains("spp_jobs{state=\"succeeded\"} 3\n"),
+        "{metrics}"
+    );
     assert!(metrics.contains("spp_queue_depth 0\n"), "{metrics}");
     assert_eq!(
         files_in(&app.results_dir()),

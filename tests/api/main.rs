@@ -9,6 +9,7 @@ mod guard;
 mod hardening;
 mod helpers;
 mod jobs;
+mod metrics;
 mod queue;
 mod readers;
 mod remote;

@@ -65,7 +65,10 @@ async fn two_hundred_jobs_submitted_at_once_are_all_accounted_for() {
     assert_eq!(listed, ids);
     let metrics = app.get("/metrics").await.text().await.unwrap();
     assert!(metrics.contains("spp_queue_depth 200\n"), "{metrics}");
-    assert!(metrics.contains("spp_jobs_running 0\n"), "{metrics}");
+    assert!(
+        metrics.contains("spp_jobs{state=\"running\"} 0\n"),
+        "{metrics}"
+    );
     // And one sweep of 200 jobs in one request.
     let grid = json!({"hc": (1..=20).map(|k| 0.2 * k as f64).collect::<Vec<_>>(), "lx": (1..=10).map(|k| 0.1 * k as f64).collect::<Vec<_>>()});
     let (_, jobs) = app
