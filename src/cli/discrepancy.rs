@@ -3,6 +3,7 @@
 //! simulations run as sweeps through the queue and an in-process worker
 //! pool on a data directory (like `spp serve`, without HTTP).
 
+use super::progress::Progress;
 use crate::config::Settings;
 use crate::discrepancy::request::check_model_geometry;
 use crate::discrepancy::synth::{synthesize, SynthSpec};
@@ -159,10 +160,18 @@ pub fn run_discrepancy(args: DiscrepancyArgs) -> anyhow::Result<()> {
         let svc = LocalService::start(settings(&s)).await?;
         let mut cal = svc.model((s.mesh_size, s.substrate_element), "discrepancy");
         let mut conf = svc.model(final_mesh, "discrepancy-confirm");
-        cal.verbose = true;
-        conf.verbose = true;
-        cal.progress = Some(Box::new(|f, stage| {
-            eprintln!("[{:3.0}%] {stage}", 100.0 * f)
+        // On a terminal a bar with the stage and an ETA; in a log, a line
+        // per stage and the batches' counts every 10 s.
+        let progress = Progress::new(100, "%");
+        cal.verbose = !progress.is_bar();
+        conf.verbose = !progress.is_bar();
+        let bar = progress.clone();
+        cal.progress = Some(Box::new(move |f, stage| {
+            if bar.is_bar() {
+                bar.set((100.0 * f).round() as u64, stage.to_string());
+            } else {
+                eprintln!("[{:3.0}%] {stage}", 100.0 * f)
+            }
         }));
         let out = tokio::task::spawn_blocking(move || {
             let r = run_workflow(&obs, &Workflow::default(), &mut cal, &mut conf);
@@ -170,6 +179,7 @@ pub fn run_discrepancy(args: DiscrepancyArgs) -> anyhow::Result<()> {
             (r, counts)
         })
         .await;
+        progress.finish();
         let failed = !matches!(&out, Ok((Ok(_), _)));
         svc.stop(failed).await;
         let (r, counts) = out?;

@@ -8,6 +8,7 @@ pub mod job_args;
 pub mod mesh;
 pub mod peer_compare;
 pub mod peer_locking;
+mod progress;
 pub mod serve;
 pub mod simulate;
 pub mod worker;

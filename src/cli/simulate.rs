@@ -1,7 +1,9 @@
-//! `spp simulate`: one SPP run with a progress line per increment on stderr,
-//! the HDF5 result file, and a summary at the end.
+//! `spp simulate`: one SPP run with a progress line per increment on stderr
+//! (a progress bar with u, the increment and an ETA on a terminal), the
+//! HDF5 result file, and a summary at the end.
 
 use super::job_args::JobArgs;
+use super::progress::Progress;
 use crate::params::JobParams;
 use crate::simulation::{run_simulation, Output};
 use clap::Args;
@@ -44,17 +46,21 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     });
     let mut n = 0;
     let verbose = args.verbose;
+    // Positions in micrometres of travel; the run usually stops at
+    // separation, before u_max, so the ETA is an upper bound.
+    let u_max = params.to_spp(args.threads).u_max();
+    let progress = Progress::new((1e3 * u_max).round() as u64, "um");
     let s = run_simulation(&params, output, args.threads, |rec, report| {
         n += 1;
         if verbose {
             for f in &report.failures {
-                eprintln!("    cut back: {f}");
+                progress.line(&format!("    cut back: {f}"));
             }
             for k in &report.kept_states {
-                eprintln!("    kept: {k}");
+                progress.line(&format!("    kept: {k}"));
             }
             let t = &report.timings;
-            eprintln!(
+            progress.line(&format!(
                 "    step {:.3e}  active-set passes {} (pending {})  assembly {:.2}s  factor {:.2}s  solve {:.2}s  residuals {:?}",
                 report.step,
                 report.active_set_passes,
@@ -63,7 +69,19 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
                 t.factorization.as_secs_f64(),
                 t.solve.as_secs_f64(),
                 report.residual_history.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>()
+            ));
+        }
+        if progress.is_bar() {
+            progress.set(
+                (1e3 * rec.u).round() as u64,
+                format!(
+                    "inc {n} u {:.4} mm Fs {:+.3e} N Fn {:+.3e} N",
+                    rec.u,
+                    rec.shear_force(),
+                    rec.normal_force()
+                ),
             );
+            return Control::Continue;
         }
         eprintln!(
             "inc {n:4}  u {:7.4} mm  Fs {:+.5e} N  Fn {:+.5e} N  CN {:.4e}  CS/CN {:.3}  contact {:4}  stick {:.2}  iters {:2}  t {:6.1}s",
@@ -79,6 +97,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         );
         Control::Continue
     });
+    progress.finish();
     let s = match s {
         Ok(s) => s,
         Err(e) => {

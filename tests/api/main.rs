@@ -14,3 +14,4 @@ mod queue;
 mod readers;
 mod remote;
 mod submit;
+mod terminal;
