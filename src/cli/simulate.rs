@@ -8,6 +8,7 @@ use crate::params::JobParams;
 use crate::simulation::{run_simulation, Output};
 use clap::Args;
 use spp_solver::nonlinear::Control;
+use spp_solver::spp::SppSummary;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -107,6 +108,16 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             return Err(e);
         }
     };
+    print_summary(&s);
+    println!("wall time {:.1} s", start.elapsed().as_secs_f64());
+    if let Some(p) = &args.out {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// The run's figures on stdout.
+fn print_summary(s: &SppSummary) {
     println!(
         "peak shear force   {:.6e} N at u = {:.4} mm",
         s.peak_shear_force, s.u_at_peak_shear
@@ -132,11 +143,6 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         "factorizations {}  GMRES iterations {}  LU analyses {} ({} new orderings)  floored pivots {}",
         s.factorizations, s.gmres_iterations, s.lu_analyses, s.lu_orderings, s.floored_pivots
     );
-    println!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    if let Some(p) = &args.out {
-        println!("wrote {}", p.display());
-    }
-    Ok(())
 }
 
 /// The attempts of the increment a failed run could not pass (the driver
