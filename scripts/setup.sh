@@ -2,12 +2,13 @@
 # Installs what a fresh machine of this kind lacks to build and test spp:
 # Debian packages (pkg-config; HDF5 1.10 headers and tools for the result
 # files; curl for the README walk-through; Slurm and munge for the tests of
-# the Slurm executor, which start a single-node cluster of their own).
+# the Slurm executor, which start a single-node cluster of their own;
+# headless Chromium and chromedriver for the test of the web page).
 # Idempotent and quick when everything is present; called by every Makefile
 # target, so nobody runs it by hand.
 set -euo pipefail
 
-packages=(pkg-config libhdf5-dev hdf5-tools curl slurmctld slurmd slurm-client munge)
+packages=(pkg-config libhdf5-dev hdf5-tools curl slurmctld slurmd slurm-client munge chromium chromium-driver)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

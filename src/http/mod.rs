@@ -25,6 +25,7 @@ mod state;
 mod sweeps;
 mod telemetry;
 mod views;
+mod web;
 mod worker_api;
 mod worker_lease;
 mod worker_upload;

@@ -2,8 +2,8 @@
 //! and the list of (method, path) it describes.
 
 use super::{
-    auth, discrepancy, files, guard, health, jobs, metrics, model, sweeps, telemetry, worker_api,
-    worker_lease, ApiError, AppState,
+    auth, discrepancy, files, guard, health, jobs, metrics, model, sweeps, telemetry, web,
+    worker_api, worker_lease, ApiError, AppState,
 };
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
@@ -13,7 +13,8 @@ use axum::{middleware, Router};
 pub const OPENAPI: &str = include_str!("openapi.json");
 
 /// Every route: (method, path), as in [`OPENAPI`].
-pub const ROUTES: [(&str, &str); 27] = [
+pub const ROUTES: [(&str, &str); 28] = [
+    ("get", "/"),
     ("get", "/v1/health"),
     ("get", "/metrics"),
     ("get", "/v1/openapi.json"),
@@ -108,6 +109,7 @@ pub fn router(state: AppState, access: auth::Access) -> Router {
     api.layer(DefaultBodyLimit::max(limit))
         .layer(middleware::from_fn_with_state(guard, guard::check))
         .nest("/v1/worker", workers)
+        .route("/", get(web::index))
         .fallback(|| async {
             ApiError::not_found("no_route", "there is no such route; see /v1/openapi.json")
         })

@@ -3,6 +3,7 @@
 //! talks HTTP to it. Jobs use the coarse mesh (`mesh_size` 1 mm) and a
 //! short driver travel so a solve takes seconds.
 
+mod browser;
 mod crash;
 mod discrepancy;
 mod guard;
