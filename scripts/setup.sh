@@ -2,13 +2,13 @@
 # Installs what a fresh machine of this kind lacks to build and test spp:
 # Debian packages (pkg-config; HDF5 1.10 headers and tools for the result
 # files; curl for the README walk-through; Slurm and munge for the tests of
-# the Slurm executor, which start a single-node cluster of their own;
-# headless Chromium and chromedriver for the test of the web page).
+# the Slurm executor, which start a single-node cluster of their own).
+# Headless Chromium for the test of the web page is scripts/setup-browser.sh.
 # Idempotent and quick when everything is present; called by every Makefile
 # target, so nobody runs it by hand.
 set -euo pipefail
 
-packages=(pkg-config libhdf5-dev hdf5-tools curl slurmctld slurmd slurm-client munge chromium chromium-driver)
+packages=(pkg-config libhdf5-dev hdf5-tools curl slurmctld slurmd slurm-client munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

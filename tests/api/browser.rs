@@ -1,6 +1,6 @@
 //! The page at `/` in a real browser: headless Chromium driven through
 //! chromedriver (Debian `chromium`, `chromium-driver`, installed by
-//! scripts/setup.sh) loads it while a sweep runs, sees the sweep's
+//! scripts/setup-browser.sh) loads it while a sweep runs, sees the sweep's
 //! progress change without a reload, the jobs turn succeeded with their
 //! downloads, and the plot render. `SPP_SCREENSHOT=path` saves the page
 //! as PNG once two of the four jobs are done (docs/web-page.png is made so).
@@ -34,7 +34,7 @@ impl Driver {
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
-            .expect("chromedriver (Debian chromium-driver; scripts/setup.sh installs it)");
+            .expect("chromedriver (Debian chromium-driver; scripts/setup-browser.sh installs it)");
         let d = Driver {
             child,
             url: format!("http://127.0.0.1:{port}"),
