@@ -64,9 +64,9 @@ pub struct Inertia {
     /// Work the bodies have done against the damping forces up to the last
     /// commit (N mm): the energy the damping dissipates (alpha m w^2 per
     /// unit time, w the velocity relative to the support) plus its work on
-    /// the support's motion (alpha m w . v_ref; in the SPP below 3e-5 of
-    /// the driver's work before the snap, negative while the top pillar
-    /// lags the driver).
+    /// the support's motion (alpha m w . v_ref, negative while the top
+    /// pillar lags the driver: in the SPP the sum is -5e-5 N mm at the snap's
+    /// onset, 1e-5 of the driver's work).
     pub damping_energy: f64,
     /// Work of the inertial forces up to the last commit not stored as
     /// kinetic energy (N mm): backward Euler's numerical damping. Works

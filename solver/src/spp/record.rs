@@ -72,7 +72,8 @@ pub struct IncrementRecord {
     /// Kinetic energy (N mm) at the end of the increment: ~0 while the run is
     /// quasi-static, large only through a snap.
     pub kinetic_energy: f64,
-    /// Energy dissipated by the snap damping since the start (N mm).
+    /// Work of the bodies against the snap damping since the start (N mm):
+    /// what it dissipates and its small work on the supports' motion.
     pub damping_energy: f64,
     /// Work the driver has done on the top face since the start (N mm):
     /// the trapezoidal integral of F_s du. The energy balance of the run is

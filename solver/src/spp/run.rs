@@ -49,8 +49,8 @@ pub struct SppSummary {
     /// Largest kinetic energy at an increment end (N mm): the size of the
     /// dynamic effects, compared with the elastic work.
     pub max_kinetic_energy: f64,
-    /// Energy dissipated by the snap damping (N mm) and the work the driver
-    /// did on the top face (N mm, the integral of reaction . du).
+    /// Work against the snap damping (N mm) and the work the driver did on
+    /// the top face (N mm, the integral of reaction . du).
     pub damping_energy: f64,
     pub driver_work: f64,
     /// Energy dissipated by friction and by the time integrator (N mm), and
