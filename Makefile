@@ -39,7 +39,6 @@ lint-quick:
 	scripts/check-solver-purity.sh
 	scripts/check-import-cycles.py src/lib.rs src/main.rs
 	scripts/check-function-length.py src/lib.rs src/main.rs solver/src/lib.rs
-	scripts/check-error-codes.py
 
 # Benchmarks of BENCHMARKS.md (release build, not part of the tests).
 bench: setup

@@ -6,36 +6,42 @@ use serde::{Deserialize, Serialize};
 use spp_solver::contact::law::Adhesion;
 use spp_solver::mesh::SppGeometry;
 use spp_solver::spp::SppParams;
+use utoipa::ToSchema;
 
-/// One job's physical and numerical parameters. Unknown fields are rejected.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One job's physical and numerical parameters, every one optional (the
+/// defaults shown), each within its range (else 422 `invalid_params`).
+/// Unknown fields are rejected.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
+#[schema(default)]
 pub struct JobParams {
-    /// Lateral overlap l_x = 1 - dx/(2R).
+    /// Lateral overlap l_x = 1 - dx/(2R), in (0, 1].
     pub lx: f64,
-    /// Height of contact H_c (mm).
+    /// Height of contact H_c (mm), in (0, pillar_height].
     pub hc: f64,
-    /// Coulomb friction coefficient.
+    /// Coulomb friction coefficient, in [0, 2].
     pub mu: f64,
-    /// Shear modulus G (MPa).
+    /// Shear modulus G (MPa), in [0.001, 1000].
     pub shear_modulus: f64,
-    /// K / G.
+    /// K / G, in [2, 10000].
     pub bulk_ratio: f64,
-    /// Element size s (mm) in and near the pillars.
+    /// Element size s (mm) in and near the pillars, in [0.1, 1].
     pub mesh_size: f64,
-    /// Largest substrate element, reached at the block edges (mm).
+    /// Largest substrate element, reached at the block edges (mm), in
+    /// [mesh_size, 3].
     pub substrate_element: f64,
-    /// Pillar height L (mm).
+    /// Pillar height L (mm), in [1, 20].
     pub pillar_height: f64,
-    /// Driver travel (mm); None = automatic (the run stops after separation).
+    /// Driver travel (mm), in [0.001, 50]; null = automatic (the run stops
+    /// after separation).
     pub u_max: Option<f64>,
-    /// Driving speed (mm/s).
+    /// Driving speed (mm/s), in [0.001, 100].
     pub speed: f64,
-    /// Work of adhesion W (J/m^2); None or 0 = no adhesion.
+    /// Work of adhesion W (J/m^2), in [0, 10]; null or 0 = no adhesion.
     pub adhesion_work: Option<f64>,
-    /// Range of adhesion delta (mm).
+    /// Range of adhesion delta (mm), in [0.001, 1].
     pub adhesion_range: f64,
-    /// Interfacial shear strength tau0 (MPa).
+    /// Interfacial shear strength tau0 (MPa), in [0, 10].
     pub shear_strength: f64,
     /// Contact of each pillar tip with the opposite substrate.
     pub tip_contact: bool,

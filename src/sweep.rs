@@ -13,6 +13,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
+use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Schema, Type};
+use utoipa::openapi::RefOr;
+use utoipa::{PartialSchema, ToSchema};
 
 /// Identifies the solver build in content hashes: the crate version and
 /// the git commit it was built from.
@@ -28,27 +31,65 @@ pub fn content_hash(params: &JobParams) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The body of `POST /v1/sweeps`.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// The body of `POST /v1/sweeps`: jobs = cases x zip x grid, each
+/// `defaults <- base <- case <- zip[i] <- grid combination`.
+#[derive(Clone, Debug, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
+    /// Not empty, at most 200 characters, no control characters (else 422
+    /// `invalid_name`).
+    #[schema(max_length = 200)]
     pub name: String,
+    /// The parameters every job starts from.
     #[serde(default)]
+    #[schema(value_type = JobParams)]
     pub base: Map<String, Value>,
+    /// Cartesian product of the lists (the last name in alphabetical order
+    /// varies fastest).
     #[serde(default)]
+    #[schema(schema_with = varied)]
     pub grid: BTreeMap<String, Vec<Value>>,
+    /// Lists of equal length varied together.
     #[serde(default)]
+    #[schema(schema_with = varied)]
     pub zip: BTreeMap<String, Vec<Value>>,
+    /// Explicit overrides of `base`, one set of jobs each.
     #[serde(default)]
+    #[schema(value_type = Vec<JobParams>)]
     pub cases: Vec<Map<String, Value>>,
 }
 
+/// The schema of `grid` and `zip`: lists of at least one value, keyed by
+/// the names of [`JobParams`] (read from its own schema, so the two cannot
+/// drift apart).
+fn varied() -> Schema {
+    let names: Vec<String> = match JobParams::schema() {
+        RefOr::T(Schema::Object(o)) => o.properties.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    let values = ArrayBuilder::new()
+        .items(Value::schema())
+        .min_items(Some(1))
+        .build();
+    let name = ObjectBuilder::new()
+        .schema_type(Type::String)
+        .enum_values(Some(names));
+    ObjectBuilder::new()
+        .additional_properties(Some(Schema::Array(values)))
+        .property_names(Some(name))
+        .build()
+        .into()
+}
+
 /// One offending field of one job (the first job it occurs in).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, ToSchema)]
 pub struct ParamError {
+    /// Index of the job in the sweep (0-based).
     pub job: usize,
     pub field: String,
+    /// The value given.
     pub value: Value,
+    /// The allowed range.
     pub allowed: String,
 }
 

@@ -16,30 +16,39 @@ use crate::params::JobParams;
 use crate::queue_model::job_params;
 use serde::{Deserialize, Serialize};
 use spp_solver::mesh::SppGeometry;
+use utoipa::ToSchema;
 
 /// Grid step (mm) and simulated travel margin (mm) of the observed runs.
 const GRID_STEP: f64 = 0.2;
 const TRAVEL_MARGIN: f64 = 0.6;
 
 /// A posted measured file.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MeasuredFile {
+    /// At most 200 characters, no control characters, each name once.
     pub name: String,
+    /// The tribometer file's text (SPEC section 8).
     pub text: String,
 }
 
-/// The body of `POST /v1/discrepancy`; meshes in mm, defaults on [`Plan`].
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// The body of `POST /v1/discrepancy`; meshes in mm (sizes in [0.1, 1],
+/// substrate elements in [mesh size, 3]), defaults on [`Plan`].
+#[derive(Clone, Debug, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorkflowRequest {
     pub files: Vec<MeasuredFile>,
+    /// Element size of the calibration runs (default 0.75 mm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh_size: Option<f64>,
+    /// Largest substrate element of the calibration runs (default 2 mm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub substrate_element: Option<f64>,
+    /// Element size of the confirmation runs (default: the calibration's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_mesh_size: Option<f64>,
+    /// Largest substrate element of the confirmation runs (default: the
+    /// calibration's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_substrate_element: Option<f64>,
 }

@@ -3,7 +3,7 @@
 //! have one to listen on a non-loopback address). A request without the
 //! right token gets 401 and reaches no handler.
 
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 use crate::token::Token;
 use axum::extract::{Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
@@ -35,7 +35,7 @@ pub async fn require(State(req): State<Required>, request: Request, next: Next) 
         ),
     };
     let mut response =
-        ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", message).into_response();
+        ApiError::new(StatusCode::UNAUTHORIZED, ErrorCode::Unauthorized, message).into_response();
     response
         .headers_mut()
         .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));

@@ -15,7 +15,7 @@
 //! gaps when done, the error when failed; `/report.json` and `/report.md`:
 //! 409 until done.
 
-use super::{json, parse_id, redact_dir, ApiError, AppState};
+use super::{json, parse_id, redact_dir, ApiError, AppState, ErrorCode};
 use crate::discrepancy::queue::{self, WorkflowRow};
 use crate::discrepancy::request::{RequestError, RequestLimits, WorkflowRequest};
 use crate::discrepancy::Settings;
@@ -27,8 +27,10 @@ use axum::response::IntoResponse;
 use axum::Json;
 use serde::Serialize;
 
-/// A workflow as the API shows it.
-#[derive(Debug, Serialize)]
+/// A discrepancy workflow as the API shows it: `state` is `queued`,
+/// `running`, `succeeded` or `failed`.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+#[schema(as = DiscrepancyJob)]
 pub struct WorkflowView {
     pub id: i64,
     pub state: String,
@@ -64,12 +66,16 @@ impl From<RequestError> for ApiError {
     fn from(e: RequestError) -> Self {
         let field = e.field();
         let code = match &e {
-            RequestError::NoFiles => "no_measured_files",
-            RequestError::TooManyFiles { .. } => "too_many_files",
-            RequestError::TooManyJobs { .. } => "workflow_too_large",
-            RequestError::BadName { .. } | RequestError::DuplicateName { .. } => "invalid_name",
-            RequestError::File { .. } | RequestError::Radius { .. } => "invalid_measured_file",
-            RequestError::Mesh { .. } | RequestError::Job { .. } => "invalid_params",
+            RequestError::NoFiles => ErrorCode::NoMeasuredFiles,
+            RequestError::TooManyFiles { .. } => ErrorCode::TooManyFiles,
+            RequestError::TooManyJobs { .. } => ErrorCode::WorkflowTooLarge,
+            RequestError::BadName { .. } | RequestError::DuplicateName { .. } => {
+                ErrorCode::InvalidName
+            }
+            RequestError::File { .. } | RequestError::Radius { .. } => {
+                ErrorCode::InvalidMeasuredFile
+            }
+            RequestError::Mesh { .. } | RequestError::Job { .. } => ErrorCode::InvalidParams,
         };
         let status = match &e {
             RequestError::TooManyFiles { .. } | RequestError::TooManyJobs { .. } => {
@@ -92,7 +98,10 @@ fn parse_request(body: &[u8]) -> Result<WorkflowRequest, ApiError> {
     let object = json::object(body, WHAT)?;
     json::entries_are_objects(&object, "files", WHAT)?;
     json::typed(object).map_err(|e| {
-        ApiError::unprocessable("invalid_body", format!("the {WHAT} is not valid: {e}"))
+        ApiError::unprocessable(
+            ErrorCode::InvalidBody,
+            format!("the {WHAT} is not valid: {e}"),
+        )
     })
 }
 
@@ -114,6 +123,25 @@ async fn validate(request: WorkflowRequest, limits: RequestLimits) -> Result<Str
     .map_err(ApiError::internal)?
 }
 
+/// Start the discrepancy workflow on posted measured files.
+///
+/// Everything is checked before the answer: 422 names the file and line,
+/// the header or the mesh option at fault; 413 past the file limit or when
+/// the workflow could run more simulations than a sweep may have.
+/// Accepted, the workflow is queued and survives restarts.
+#[utoipa::path(
+    post,
+    path = "/v1/discrepancy",
+    operation_id = "create_discrepancy",
+    tag = "discrepancy",
+    request_body = WorkflowRequest,
+    responses(
+        (status = 202, description = "The workflow job, queued", body = WorkflowView,
+            headers(("location" = String, description = "/v1/discrepancy/{id}"))),
+        (status = 413, description = "`too_many_files`, `workflow_too_large`, `body_too_large`", body = ApiError),
+        (status = 422, description = "`no_measured_files`, `invalid_measured_file`, `invalid_name`, `invalid_params`, `invalid_body`", body = ApiError),
+    )
+)]
 pub async fn create(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,
@@ -136,10 +164,25 @@ pub async fn create(
 async fn find(state: &AppState, raw: &str) -> Result<WorkflowRow, ApiError> {
     let id = parse_id("discrepancy job", raw)?;
     queue::get(&state.db, id).await?.ok_or_else(|| {
-        ApiError::not_found("not_found", format!("there is no discrepancy job {id}"))
+        ApiError::not_found(
+            ErrorCode::NotFound,
+            format!("there is no discrepancy job {id}"),
+        )
     })
 }
 
+/// State, progress, verdict and gaps of a discrepancy job.
+#[utoipa::path(
+    get,
+    path = "/v1/discrepancy/{id}",
+    operation_id = "get_discrepancy",
+    tag = "discrepancy",
+    params(("id" = u64, Path, description = "Discrepancy job id")),
+    responses(
+        (status = 200, description = "The workflow job", body = WorkflowView),
+        (status = 404, description = "`not_found`", body = ApiError),
+    )
+)]
 pub async fn show(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -156,7 +199,7 @@ async fn report_of(state: &AppState, raw: &str, markdown: bool) -> Result<String
             .await?
             .ok_or_else(|| ApiError::internal(format!("workflow {} has no report", v.id))),
         "failed" => Err(ApiError::conflict(
-            "workflow_failed",
+            ErrorCode::WorkflowFailed,
             format!(
                 "discrepancy job {} failed: {}",
                 v.id,
@@ -164,12 +207,26 @@ async fn report_of(state: &AppState, raw: &str, markdown: bool) -> Result<String
             ),
         )),
         _ => Err(ApiError::conflict(
-            "not_finished",
+            ErrorCode::NotFinished,
             format!("discrepancy job {} is {} ({})", v.id, v.state, v.stage),
         )),
     }
 }
 
+/// report.json of a finished discrepancy job (verdict, ranking, fitted
+/// parameters, gaps before and after, per configuration).
+#[utoipa::path(
+    get,
+    path = "/v1/discrepancy/{id}/report.json",
+    operation_id = "get_discrepancy_report_json",
+    tag = "discrepancy",
+    params(("id" = u64, Path, description = "Discrepancy job id")),
+    responses(
+        (status = 200, description = "The report", body = Object, content_type = "application/json"),
+        (status = 404, description = "`not_found`", body = ApiError),
+        (status = 409, description = "`not_finished`, `workflow_failed`", body = ApiError),
+    )
+)]
 pub async fn report_json(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -178,6 +235,20 @@ pub async fn report_json(
     Ok(([(header::CONTENT_TYPE, "application/json")], text))
 }
 
+/// report.md of a finished discrepancy job (verdict, ranking, fitted
+/// parameters, gaps before and after, per configuration).
+#[utoipa::path(
+    get,
+    path = "/v1/discrepancy/{id}/report.md",
+    operation_id = "get_discrepancy_report_md",
+    tag = "discrepancy",
+    params(("id" = u64, Path, description = "Discrepancy job id")),
+    responses(
+        (status = 200, description = "The report", body = String, content_type = "text/markdown"),
+        (status = 404, description = "`not_found`", body = ApiError),
+        (status = 409, description = "`not_finished`, `workflow_failed`", body = ApiError),
+    )
+)]
 pub async fn report_md(
     State(state): State<AppState>,
     Path(id): Path<String>,

@@ -8,15 +8,24 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Serialize;
+use utoipa::ToSchema;
 
-#[derive(Debug, Serialize)]
+pub use super::error_code::ErrorCode;
+
+/// Every error answer, of any route and method: `{code, message}`, plus
+/// `field` (the request field at fault) or `errors` (one per offending
+/// job parameter) where they apply.
+#[derive(Debug, Serialize, ToSchema)]
+#[schema(as = Error)]
 pub struct ApiError {
     #[serde(skip)]
     pub status: StatusCode,
-    pub code: &'static str,
+    pub code: ErrorCode,
     pub message: String,
+    /// The request field at fault.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<String>,
+    /// Each offending field of each job (`invalid_params`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub errors: Option<Vec<ParamError>>,
     /// Seconds for a `Retry-After` header (429: busy).
@@ -25,7 +34,7 @@ pub struct ApiError {
 }
 
 impl ApiError {
-    pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
+    pub fn new(status: StatusCode, code: ErrorCode, message: impl Into<String>) -> Self {
         ApiError {
             status,
             code,
@@ -36,11 +45,11 @@ impl ApiError {
         }
     }
 
-    pub fn not_found(code: &'static str, message: impl Into<String>) -> Self {
+    pub fn not_found(code: ErrorCode, message: impl Into<String>) -> Self {
         Self::new(StatusCode::NOT_FOUND, code, message)
     }
 
-    pub fn conflict(code: &'static str, message: impl Into<String>) -> Self {
+    pub fn conflict(code: ErrorCode, message: impl Into<String>) -> Self {
         Self::new(StatusCode::CONFLICT, code, message)
     }
 
@@ -50,15 +59,19 @@ impl ApiError {
         if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
             ApiError::new(
                 StatusCode::PAYLOAD_TOO_LARGE,
-                "body_too_large",
+                ErrorCode::BodyTooLarge,
                 format!("the request body is larger than the limit of {limit} bytes"),
             )
         } else {
-            ApiError::new(StatusCode::BAD_REQUEST, "unreadable_body", r.body_text())
+            ApiError::new(
+                StatusCode::BAD_REQUEST,
+                ErrorCode::UnreadableBody,
+                r.body_text(),
+            )
         }
     }
 
-    pub fn unprocessable(code: &'static str, message: impl Into<String>) -> Self {
+    pub fn unprocessable(code: ErrorCode, message: impl Into<String>) -> Self {
         Self::new(StatusCode::UNPROCESSABLE_ENTITY, code, message)
     }
 
@@ -68,7 +81,7 @@ impl ApiError {
         tracing::error!("internal error: {e}");
         Self::new(
             StatusCode::INTERNAL_SERVER_ERROR,
-            "internal",
+            ErrorCode::Internal,
             "the server failed to handle the request; its log has the details",
         )
     }
@@ -76,7 +89,7 @@ impl ApiError {
     /// 429 with `Retry-After: seconds`: a limit on what clients may ask of
     /// the server at once (a 4xx: the server is well, the request is to be
     /// repeated later).
-    pub fn busy(code: &'static str, message: impl Into<String>, seconds: u32) -> Self {
+    pub fn busy(code: ErrorCode, message: impl Into<String>, seconds: u32) -> Self {
         let mut e = Self::new(StatusCode::TOO_MANY_REQUESTS, code, message);
         e.retry_after = Some(seconds);
         e
@@ -126,7 +139,7 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::Db(e) => e.into(),
             e @ StoreError::IdempotencyConflict { .. } => {
-                ApiError::unprocessable("idempotency_key_reused", e.to_string())
+                ApiError::unprocessable(ErrorCode::IdempotencyKeyReused, e.to_string())
             }
         }
     }
@@ -137,21 +150,25 @@ impl From<SpecError> for ApiError {
         let message = e.to_string();
         match e {
             SpecError::UnknownField { field, .. } => {
-                ApiError::unprocessable("unknown_field", message).with_field(field)
+                ApiError::unprocessable(ErrorCode::UnknownField, message).with_field(field)
             }
             SpecError::EmptyList { field, .. } => {
-                ApiError::unprocessable("empty_list", message).with_field(field)
+                ApiError::unprocessable(ErrorCode::EmptyList, message).with_field(field)
             }
-            SpecError::ZipLengths { .. } => ApiError::unprocessable("zip_length_mismatch", message),
+            SpecError::ZipLengths { .. } => {
+                ApiError::unprocessable(ErrorCode::ZipLengthMismatch, message)
+            }
             SpecError::BadName { .. } => {
-                ApiError::unprocessable("invalid_name", message).with_field("name")
+                ApiError::unprocessable(ErrorCode::InvalidName, message).with_field("name")
             }
             SpecError::Overlap { field, .. } => {
-                ApiError::unprocessable("overlapping_field", message).with_field(field)
+                ApiError::unprocessable(ErrorCode::OverlappingField, message).with_field(field)
             }
-            SpecError::TooMany { .. } => {
-                ApiError::new(StatusCode::PAYLOAD_TOO_LARGE, "sweep_too_large", message)
-            }
+            SpecError::TooMany { .. } => ApiError::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                ErrorCode::SweepTooLarge,
+                message,
+            ),
             SpecError::Invalid { errors } => {
                 let first: Vec<String> = errors
                     .iter()
@@ -159,7 +176,7 @@ impl From<SpecError> for ApiError {
                     .map(|e| format!("{} = {} is outside {}", e.field, e.value, e.allowed))
                     .collect();
                 let mut err = ApiError::unprocessable(
-                    "invalid_params",
+                    ErrorCode::InvalidParams,
                     format!("invalid job parameters: {}", first.join("; ")),
                 );
                 err.errors = Some(errors);

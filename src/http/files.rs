@@ -7,7 +7,7 @@
 //! sweep file and the sweep plot are heavy downloads (`super::limits`).
 
 use super::jobs::find;
-use super::{parse_id, ApiError, AppState};
+use super::{parse_id, ApiError, AppState, ErrorCode};
 use crate::plot::{line_plot, Series, PALETTE};
 use crate::queue::state::JobState;
 use crate::queue::store::{self, JobRow};
@@ -60,7 +60,7 @@ fn result_path(state: &AppState, job: &JobRow) -> Result<PathBuf, ApiError> {
         JobState::Cancelled => Some(format!("job {} was cancelled and has no result", job.id)),
     };
     if let Some(message) = why {
-        return Err(ApiError::conflict("result_not_ready", message));
+        return Err(ApiError::conflict(ErrorCode::ResultNotReady, message));
     }
     let file = job.result_file.as_deref().ok_or_else(|| {
         ApiError::internal(format!("job {} succeeded without a result file", job.id))
@@ -68,7 +68,7 @@ fn result_path(state: &AppState, job: &JobRow) -> Result<PathBuf, ApiError> {
     let path = state.settings.results_dir().join(file);
     if !path.is_file() {
         return Err(ApiError::not_found(
-            "result_missing",
+            ErrorCode::ResultMissing,
             format!(
                 "the result file of job {} is missing from the data directory",
                 job.id
@@ -85,6 +85,20 @@ async fn history(path: PathBuf) -> Result<History, ApiError> {
         .map_err(ApiError::internal)
 }
 
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/result.h5",
+    operation_id = "get_job_result",
+    tag = "jobs",
+    description = "The job's result file (schema spp-result/2, docs/results.md), named `spp-job-<id>.h5`; only a complete file is ever served.",
+    params(("id" = u64, Path, description = "Job id"), ("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier download: 304 when it matches")),
+    responses(
+        (status = 200, description = "The result file (headers Content-Disposition, ETag, Content-Length)", body = [u8], content_type = "application/x-hdf5"),
+        (status = 304, description = "Not modified"),
+        (status = 404, description = "`not_found`, `result_missing`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: the job has no result yet (queued, running) or ever (failed, cancelled)", body = ApiError),
+    )
+)]
 pub async fn job_result(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -95,6 +109,20 @@ pub async fn job_result(
 
 /// The same file under a `.vtkhdf` name: the extension by which ParaView
 /// and PyVista (`pv.read`) pick the VTKHDF reader.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/result.vtkhdf",
+    operation_id = "get_job_result_vtkhdf",
+    tag = "jobs",
+    description = "The same result file named `spp-job-<id>.vtkhdf`, the extension by which ParaView and PyVista pick their VTKHDF reader.",
+    params(("id" = u64, Path, description = "Job id"), ("If-None-Match" = Option<String>, Header, description = "An ETag of an earlier download: 304 when it matches")),
+    responses(
+        (status = 200, description = "The result file (headers Content-Disposition, ETag, Content-Length)", body = [u8], content_type = "application/x-hdf5"),
+        (status = 304, description = "Not modified"),
+        (status = 404, description = "`not_found`, `result_missing`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: the job has no result yet (queued, running) or ever (failed, cancelled)", body = ApiError),
+    )
+)]
 pub async fn job_result_vtkhdf(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -197,6 +225,19 @@ fn csv_rows(
     Ok(())
 }
 
+/// The /history columns as CSV, header `name (units)`.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/history.csv",
+    operation_id = "get_job_history",
+    tag = "jobs",
+    params(("id" = u64, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "CSV, every /history column", body = String, content_type = "text/csv"),
+        (status = 404, description = "`not_found`, `result_missing`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: the job has no result yet (queued, running) or ever (failed, cancelled)", body = ApiError),
+    )
+)]
 pub async fn job_history(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -235,6 +276,19 @@ fn column<'a>(h: &'a History, name: &str) -> &'a [f64] {
     h.column(name).unwrap_or(&[])
 }
 
+/// Shear and normal force against u.
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/plot.svg",
+    operation_id = "get_job_plot",
+    tag = "jobs",
+    params(("id" = u64, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "SVG", body = String, content_type = "image/svg+xml"),
+        (status = 404, description = "`not_found`, `result_missing`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: the job has no result yet (queued, running) or ever (failed, cancelled)", body = ApiError),
+    )
+)]
 pub async fn job_plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -310,9 +364,9 @@ async fn finished_jobs(
     raw: &str,
 ) -> Result<(store::SweepRow, Vec<(JobRow, PathBuf)>), ApiError> {
     let id = parse_id("sweep", raw)?;
-    let sweep = store::sweep(&state.db, id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("not_found", format!("there is no sweep {id}")))?;
+    let sweep = store::sweep(&state.db, id).await?.ok_or_else(|| {
+        ApiError::not_found(ErrorCode::NotFound, format!("there is no sweep {id}"))
+    })?;
     let mut done = Vec::new();
     for j in store::sweep_jobs(&state.db, id).await? {
         if j.state() == JobState::Succeeded {
@@ -322,13 +376,27 @@ async fn finished_jobs(
     }
     if done.is_empty() {
         return Err(ApiError::conflict(
-            "result_not_ready",
+            ErrorCode::ResultNotReady,
             format!("sweep {id} has no succeeded job yet"),
         ));
     }
     Ok((sweep, done))
 }
 
+/// Shear force against u of the sweep's succeeded jobs, overlaid.
+#[utoipa::path(
+    get,
+    path = "/v1/sweeps/{id}/plot.svg",
+    operation_id = "get_sweep_plot",
+    tag = "sweeps",
+    params(("id" = u64, Path, description = "Sweep id")),
+    responses(
+        (status = 200, description = "SVG", body = String, content_type = "image/svg+xml"),
+        (status = 404, description = "`not_found`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: no succeeded job yet", body = ApiError),
+        (status = 429, description = "`busy`: too many heavy downloads at once (Retry-After)", body = ApiError),
+    )
+)]
 pub async fn sweep_plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -380,6 +448,22 @@ fn build_bundle(
     Ok(bundle.finish()?)
 }
 
+/// One HDF5 file (schema spp-sweep/1, docs/results.md) with a group
+/// `/jobs/<job id>` per succeeded job, in job order: its parameters and
+/// /history columns, with the sweep's spec and the solver version.
+#[utoipa::path(
+    get,
+    path = "/v1/sweeps/{id}/results.h5",
+    operation_id = "get_sweep_results",
+    tag = "sweeps",
+    params(("id" = u64, Path, description = "Sweep id")),
+    responses(
+        (status = 200, description = "The sweep file", body = [u8], content_type = "application/x-hdf5"),
+        (status = 404, description = "`not_found`", body = ApiError),
+        (status = 409, description = "`result_not_ready`: no succeeded job yet", body = ApiError),
+        (status = 429, description = "`busy`: too many heavy downloads at once (Retry-After)", body = ApiError),
+    )
+)]
 pub async fn sweep_results(
     State(state): State<AppState>,
     Path(id): Path<String>,

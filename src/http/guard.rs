@@ -28,7 +28,7 @@
 //! rejections of extractors) gets the `{code, message}` body of
 //! [`ApiError`].
 
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 use crate::config::ServiceLimits;
 use axum::body::{to_bytes, Body};
 use axum::extract::{Request, State};
@@ -136,7 +136,7 @@ fn check_host(g: &Guard, req: &Request) -> Result<(), ApiError> {
     let Some(host) = host else {
         return Err(ApiError::new(
             StatusCode::BAD_REQUEST,
-            "missing_host",
+            ErrorCode::MissingHost,
             "the request has no Host header",
         ));
     };
@@ -145,7 +145,7 @@ fn check_host(g: &Guard, req: &Request) -> Result<(), ApiError> {
     } else {
         Err(ApiError::new(
             StatusCode::MISDIRECTED_REQUEST,
-            "foreign_host",
+            ErrorCode::ForeignHost,
             format!(
                 "this server answers to its own address ({}), not to Host {host:?}; \
                  `spp serve --allow-host NAME` adds a name",
@@ -170,7 +170,7 @@ fn check_origin(g: &Guard, headers: &HeaderMap) -> Result<(), ApiError> {
     } else {
         Err(ApiError::new(
             StatusCode::FORBIDDEN,
-            "foreign_origin",
+            ErrorCode::ForeignOrigin,
             format!(
                 "requests that change state are accepted from this server's own origin \
                  only, not from Origin {text:?}"
@@ -195,7 +195,7 @@ fn check_content_type(headers: &HeaderMap) -> Result<(), ApiError> {
     } else {
         Err(ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
+            ErrorCode::UnsupportedMediaType,
             format!(
                 "the body must be JSON with `Content-Type: application/json`, not {}",
                 value.map_or("no Content-Type".into(), |v| format!("{v:?}"))
@@ -210,7 +210,7 @@ async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
-            "body_too_large",
+            ErrorCode::BodyTooLarge,
             format!(
                 "the request body is larger than the limit of {} bytes",
                 g.body_limit
@@ -236,7 +236,7 @@ async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
             let chunk = chunk.map_err(|e| {
                 ApiError::new(
                     StatusCode::BAD_REQUEST,
-                    "unreadable_body",
+                    ErrorCode::UnreadableBody,
                     format!("the request body could not be read: {e}"),
                 )
             })?;
@@ -251,7 +251,7 @@ async fn buffered(g: &Guard, req: Request) -> Result<Request, ApiError> {
         Err(_) => {
             return Err(ApiError::new(
                 StatusCode::REQUEST_TIMEOUT,
-                "upload_timeout",
+                ErrorCode::UploadTimeout,
                 format!(
                     "the request body did not arrive within {} s",
                     g.upload_timeout.as_secs_f64()
@@ -292,20 +292,20 @@ pub async fn check(State(g): State<Guard>, req: Request, next: Next) -> Response
 }
 
 /// The code of an error answer that came without a JSON body.
-fn code_of(status: StatusCode) -> &'static str {
+fn code_of(status: StatusCode) -> ErrorCode {
     match status {
-        StatusCode::BAD_REQUEST => "bad_request",
-        StatusCode::NOT_FOUND => "not_found",
-        StatusCode::METHOD_NOT_ALLOWED => "method_not_allowed",
-        StatusCode::REQUEST_TIMEOUT => "request_timeout",
-        StatusCode::PAYLOAD_TOO_LARGE => "body_too_large",
-        StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported_media_type",
-        StatusCode::UNPROCESSABLE_ENTITY => "unprocessable",
-        StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE => "headers_too_large",
-        StatusCode::TOO_MANY_REQUESTS => "busy",
-        StatusCode::SERVICE_UNAVAILABLE => "unavailable",
-        s if s.is_server_error() => "internal",
-        _ => "bad_request",
+        StatusCode::BAD_REQUEST => ErrorCode::BadRequest,
+        StatusCode::NOT_FOUND => ErrorCode::NotFound,
+        StatusCode::METHOD_NOT_ALLOWED => ErrorCode::MethodNotAllowed,
+        StatusCode::REQUEST_TIMEOUT => ErrorCode::RequestTimeout,
+        StatusCode::PAYLOAD_TOO_LARGE => ErrorCode::BodyTooLarge,
+        StatusCode::UNSUPPORTED_MEDIA_TYPE => ErrorCode::UnsupportedMediaType,
+        StatusCode::UNPROCESSABLE_ENTITY => ErrorCode::Unprocessable,
+        StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE => ErrorCode::HeadersTooLarge,
+        StatusCode::TOO_MANY_REQUESTS => ErrorCode::Busy,
+        StatusCode::SERVICE_UNAVAILABLE => ErrorCode::Unavailable,
+        s if s.is_server_error() => ErrorCode::Internal,
+        _ => ErrorCode::BadRequest,
     }
 }
 

@@ -5,7 +5,7 @@
 //! key anywhere, then, only if it is an object (and every object-shaped
 //! entry the caller names is one), into the request type.
 
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use serde_json::{Map, Value};
@@ -87,7 +87,10 @@ impl<'de> Visitor<'de> for UniqueVisitor {
 }
 
 fn invalid(what: &str, e: impl fmt::Display) -> ApiError {
-    ApiError::unprocessable("invalid_body", format!("the {what} is not valid: {e}"))
+    ApiError::unprocessable(
+        ErrorCode::InvalidBody,
+        format!("the {what} is not valid: {e}"),
+    )
 }
 
 /// Parses `body` as a JSON object without repeated keys; `what` names it
@@ -147,7 +150,7 @@ mod tests {
     #[test]
     fn repeated_keys_are_refused_at_any_depth() {
         let e = object(br#"{"name": "a", "base": {"mu": 0.4, "mu": 0.6}}"#, "spec").unwrap_err();
-        assert_eq!(e.code, "invalid_body");
+        assert_eq!(e.code, ErrorCode::InvalidBody);
         assert!(e.message.contains("duplicate key `mu`"), "{}", e.message);
         assert!(e.message.contains("line 1"), "{}", e.message);
         assert!(object(br#"{"a": 1, "b": {"a": 2}}"#, "spec").is_ok());

@@ -6,7 +6,7 @@
 //! answer in memory, never the whole. The open-file limit, which caps the
 //! connections, is raised at start ([`raise_open_file_limit`]).
 
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 use axum::body::{Body, Bytes};
 use std::sync::Arc;
 use std::time::Duration;
@@ -62,7 +62,7 @@ impl HeavyDownloads {
     pub fn acquire(&self, what: &str) -> Result<OwnedSemaphorePermit, ApiError> {
         self.permits.clone().try_acquire_owned().map_err(|_| {
             ApiError::busy(
-                "busy",
+                ErrorCode::Busy,
                 format!(
                     "the server is building {} downloads already (its limit); retry {what} \
                      in {RETRY_AFTER} s",

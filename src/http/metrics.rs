@@ -128,6 +128,18 @@ impl Collector for Snapshot {
     }
 }
 
+/// OpenMetrics text: `spp_jobs_finished_total{outcome}` (solved, reused,
+/// failed, cancelled), `spp_solve_seconds` (histogram), `spp_queue_depth`,
+/// `spp_jobs{state}`, `spp_worker_slots`, `spp_worker_busy`,
+/// `spp_http_requests_total{method,route,status}`,
+/// `spp_build_info{version,git_commit}`.
+#[utoipa::path(
+    get,
+    path = "/metrics",
+    operation_id = "get_metrics",
+    tag = "service",
+    responses((status = 200, description = "The metrics", body = String, content_type = "application/openmetrics-text"))
+)]
 pub async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, ApiError> {
     let snapshot = Snapshot {
         counts: store::state_counts(&state.db, None).await?,

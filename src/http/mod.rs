@@ -1,6 +1,7 @@
 //! The JSON API (`/v1/...`, `/metrics`), one file per resource; every
 //! error is an [`ApiError`] (status, machine-readable `code`, a sentence).
-//! The OpenAPI document `openapi.json` describes every route below. The
+//! The OpenAPI document (`openapi.rs`, served at /v1/openapi.json) is
+//! made from the handlers and the types they take and give. The
 //! worker routes (`/v1/worker/...`, `worker_api.rs`) need the worker
 //! token; the others need the API token when there is one (`auth.rs`).
 //! [`guard`] checks every request to the others (Host, Origin,
@@ -10,6 +11,7 @@
 pub mod auth;
 mod discrepancy;
 mod error;
+mod error_code;
 mod files;
 pub mod guard;
 mod health;
@@ -18,6 +20,7 @@ mod json;
 pub mod limits;
 mod metrics;
 mod model;
+mod openapi;
 mod path_id;
 mod routes;
 pub mod serve;
@@ -30,7 +33,7 @@ mod worker_api;
 mod worker_lease;
 mod worker_upload;
 
-pub use error::{redact_dir, ApiError};
+pub use error::{redact_dir, ApiError, ErrorCode};
 pub(crate) use path_id::parse_id;
-pub use routes::{router, OPENAPI, ROUTES};
+pub use routes::{openapi_document, router, ROUTES};
 pub use state::AppState;

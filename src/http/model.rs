@@ -8,7 +8,7 @@
 
 use super::jobs::find;
 use super::limits::streamed;
-use super::{ApiError, AppState};
+use super::{ApiError, AppState, ErrorCode};
 use crate::params::JobParams;
 use crate::peer::inp::{
     job_model as deck_model, write_job_deck, DeckOptions, ElementType, ExportError, Procedure,
@@ -18,21 +18,44 @@ use axum::extract::{Path, Query, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
+use utoipa::IntoParams;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct DeckQuery {
+    /// Element type of every brick: C3D8I (default), C3D8, C3D8R.
+    #[param(value_type = Option<String>)]
     element: Option<ElementType>,
+    /// `static` (*STATIC, step time 1; default) or `dynamic` (*DYNAMIC,
+    /// step time u_max / speed, with density).
+    #[param(value_type = Option<String>)]
     procedure: Option<Procedure>,
+    /// Also write U every increment to the results file.
     field_output: Option<bool>,
 }
 
+/// The job as an Abaqus/CalculiX input deck (any job state; docs/peers.md).
+#[utoipa::path(
+    get,
+    path = "/v1/jobs/{id}/model.inp",
+    operation_id = "get_job_model",
+    tag = "jobs",
+    params(("id" = u64, Path, description = "Job id"), DeckQuery),
+    responses(
+        (status = 200, description = "The input deck; Content-Disposition names it `spp-job-<id>.inp`", body = String, content_type = "text/plain"),
+        (status = 404, description = "`not_found`", body = ApiError),
+        (status = 422, description = "`bad_query`, or `not_exportable`: the job uses adhesion or a shear strength tau0, which have no standard keyword", body = ApiError),
+        (status = 429, description = "`busy`: too many heavy downloads at once (Retry-After)", body = ApiError),
+    )
+)]
 pub async fn job_model(
     State(state): State<AppState>,
     Path(id): Path<String>,
     query: Result<Query<DeckQuery>, QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let Query(q) = query.map_err(|e| ApiError::unprocessable("bad_query", e.body_text()))?;
+    let Query(q) =
+        query.map_err(|e| ApiError::unprocessable(ErrorCode::BadQuery, e.body_text()))?;
     let job = find(&state, &id).await?;
     let params: JobParams = serde_json::from_str(&job.params).map_err(ApiError::internal)?;
     let defaults = DeckOptions::default();
@@ -65,7 +88,7 @@ pub async fn job_model(
         .map_err(ApiError::internal)?
         .map_err(|e| match e {
             e @ ExportError::NotExportable { .. } => {
-                ApiError::unprocessable("not_exportable", format!("job {}: {e}", job.id))
+                ApiError::unprocessable(ErrorCode::NotExportable, format!("job {}: {e}", job.id))
             }
             e => ApiError::internal(e),
         })?;

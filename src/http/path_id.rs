@@ -1,6 +1,6 @@
 //! Ids in request paths.
 
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 
 /// Parses an `{id}` path segment: digits only, no sign, no leading zero
 /// (`+1` and `01` are not names of job 1); anything else names nothing.
@@ -13,7 +13,7 @@ pub(crate) fn parse_id(kind: &str, raw: &str) -> Result<i64, ApiError> {
         .flatten()
         .ok_or_else(|| {
             ApiError::not_found(
-                "not_found",
+                ErrorCode::NotFound,
                 format!("there is no {kind} {raw:?}: {kind} ids are positive integers"),
             )
         })

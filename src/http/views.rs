@@ -1,6 +1,7 @@
 //! The JSON shapes of jobs and sweeps, and the sweep's progress and
 //! estimate of the time left (pure functions of the job rows).
 
+use crate::params::JobParams;
 use crate::queue::state::JobState;
 use crate::queue::store::{JobRow, SweepRow};
 use crate::results::timestamp::rfc3339_utc;
@@ -8,6 +9,7 @@ use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use utoipa::ToSchema;
 
 pub fn now_secs() -> f64 {
     SystemTime::now()
@@ -34,15 +36,22 @@ fn shown(x: f64) -> f64 {
     (x * 1e4).round() / 1e4
 }
 
-#[derive(Serialize)]
+/// How far a job has come.
+#[derive(Serialize, ToSchema)]
 pub struct ProgressView {
+    /// Converged increments.
     pub increment: i64,
+    /// Driver displacement reached (mm).
     pub u: f64,
+    /// Driver travel of the job (mm).
     pub u_max: f64,
+    /// u / u_max (1 once succeeded), to 4 decimals.
     pub fraction: f64,
 }
 
-#[derive(Serialize)]
+/// When the job was submitted, started and finished (RFC 3339, UTC), and
+/// its durations.
+#[derive(Serialize, ToSchema)]
 pub struct Timings {
     pub created_at: Option<String>,
     pub started_at: Option<String>,
@@ -55,16 +64,25 @@ pub struct Timings {
     pub solve_seconds: Option<f64>,
 }
 
-#[derive(Serialize)]
+/// A job: state, parameters, progress, timings, attempts, error.
+#[derive(Serialize, ToSchema)]
+#[schema(as = Job)]
 pub struct JobView {
     pub id: i64,
     pub sweep_id: i64,
+    /// Index of the job in its sweep (0-based).
     pub position: i64,
     pub state: JobState,
+    /// Every parameter of the job, defaults filled in.
+    #[schema(value_type = JobParams)]
     pub params: Value,
+    /// Hash of the parameters and the solver version: jobs with equal
+    /// hashes share one result.
     pub content_hash: String,
     pub progress: ProgressView,
+    /// Starts so far (a job is tried at most 3 times).
     pub attempts: i64,
+    /// Why the job failed.
     pub error: Option<String>,
     /// The kind of `error`, machine-readable: the solver's kind of failure
     /// (`diverged`, `stagnated`, ...) or what else ended the job.
@@ -77,6 +95,9 @@ pub struct JobView {
     pub worker: Option<String>,
     /// The Slurm job id of the task that holds (or last held) the job.
     pub slurm_job_id: Option<String>,
+    /// `self`, `sweep` and, once succeeded, `result`, `vtkhdf`, `history`,
+    /// `plot`: paths of this API.
+    #[schema(value_type = BTreeMap<String, String>)]
     pub links: BTreeMap<&'static str, String>,
 }
 
@@ -166,7 +187,8 @@ pub fn eta_seconds(jobs: &[JobRow], now: f64, cores: usize) -> Option<f64> {
     Some((remaining + queued as f64 * mean) / cores as f64)
 }
 
-#[derive(Serialize)]
+/// A job as its sweep lists it.
+#[derive(Serialize, ToSchema)]
 pub struct JobBrief {
     pub id: i64,
     pub state: JobState,
@@ -175,17 +197,26 @@ pub struct JobBrief {
     pub slurm_job_id: Option<String>,
 }
 
-#[derive(Serialize)]
+/// A sweep: counts per state, progress, estimated seconds left, its jobs.
+#[derive(Serialize, ToSchema)]
+#[schema(as = Sweep)]
 pub struct SweepView {
     pub id: i64,
     pub name: String,
     pub created_at: Option<String>,
     pub cancelled_at: Option<String>,
+    /// Number of jobs.
     pub count: usize,
+    /// Jobs per state, every state listed.
+    #[schema(value_type = BTreeMap<String, usize>)]
     pub counts: BTreeMap<&'static str, usize>,
     /// Mean fraction done over the sweep's jobs (finished ones count 1).
     pub progress: f64,
+    /// Seconds until every job has finished, estimated from the running
+    /// jobs' progress and the finished jobs' solve times; null without a
+    /// basis yet.
     pub eta_seconds: Option<f64>,
+    /// Every job has finished (succeeded, failed or cancelled).
     pub done: bool,
     /// Slurm job ids of the tasks running the sweep's jobs now.
     pub slurm_job_ids: Vec<String>,

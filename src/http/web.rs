@@ -9,6 +9,16 @@ use axum::response::IntoResponse;
 
 const INDEX: &str = include_str!("web/index.html");
 
+/// A page to watch the sweeps in a browser (progress, ETA, state counts,
+/// jobs and their downloads, the plot of the finished jobs), refreshed
+/// every second from this API; served without the API token.
+#[utoipa::path(
+    get,
+    path = "/",
+    operation_id = "get_page",
+    tag = "service",
+    responses((status = 200, description = "The page", body = String, content_type = "text/html"))
+)]
 pub async fn index() -> impl IntoResponse {
     (
         [

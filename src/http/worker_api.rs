@@ -6,7 +6,7 @@
 //! holds gets 409 `lease_lost` and changes nothing.
 
 use super::worker_lease::{answer, body, lease, WorkerApi};
-use super::{worker_upload, ApiError};
+use super::{worker_upload, ApiError, ErrorCode};
 use crate::queue::{JobQueue, LeaseStatus, Progress};
 use crate::sweep::SOLVER_VERSION;
 use crate::worker::protocol::{
@@ -16,24 +16,33 @@ use axum::extract::rejection::JsonRejection;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post, put};
-use axum::{Json, Router};
+use axum::Json;
 use serde_json::value::RawValue;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The routes under `/v1/worker` (authentication is layered on by the
-/// caller).
-pub fn router<S>(api: WorkerApi) -> Router<S> {
-    Router::new()
-        .route("/config", get(config))
-        .route("/claim", post(claim))
-        .route("/jobs/{id}/heartbeat", post(heartbeat))
-        .route("/jobs/{id}/progress", post(progress))
-        .route("/jobs/{id}/result", put(worker_upload::put_result))
-        .route("/jobs/{id}/fail", post(fail))
-        .route("/jobs/{id}/release", post(release))
-        .with_state(api)
+/// The routes under `/v1/worker`, each with its documentation
+/// (authentication is layered on by the caller).
+pub fn routes() -> OpenApiRouter<WorkerApi> {
+    OpenApiRouter::new()
+        .routes(routes!(config))
+        .routes(routes!(claim))
+        .routes(routes!(heartbeat))
+        .routes(routes!(progress))
+        .routes(routes!(worker_upload::put_result))
+        .routes(routes!(fail))
+        .routes(routes!(release))
 }
 
+/// What a remote worker must match or use: solver version, frame stride,
+/// progress interval, lease timeout.
+#[utoipa::path(
+    get,
+    path = "/config",
+    operation_id = "get_worker_config",
+    tag = "worker",
+    responses((status = 200, description = "The server's worker settings", body = WorkerConfig))
+)]
 async fn config(State(api): State<WorkerApi>) -> Json<WorkerConfig> {
     Json(WorkerConfig {
         solver_version: SOLVER_VERSION.into(),
@@ -49,7 +58,7 @@ fn check_claim(req: &ClaimRequest) -> Result<(), ApiError> {
     };
     if !visible(&req.worker, 200) || req.worker.starts_with("local:") {
         return Err(ApiError::unprocessable(
-            "bad_worker_name",
+            ErrorCode::BadWorkerName,
             format!(
                 "worker = {:?}: a worker name is 1 to 200 visible ASCII characters and does \
                  not start with `local:` (the server's own pool)",
@@ -60,7 +69,7 @@ fn check_claim(req: &ClaimRequest) -> Result<(), ApiError> {
     }
     if req.solver_version != SOLVER_VERSION {
         return Err(ApiError::unprocessable(
-            "solver_version_mismatch",
+            ErrorCode::SolverVersionMismatch,
             format!(
                 "the worker runs solver {} and the server {}: results of one would be \
                  filed under the other's content hashes; run the server's build",
@@ -72,7 +81,7 @@ fn check_claim(req: &ClaimRequest) -> Result<(), ApiError> {
     if let Some(id) = &req.slurm_job_id {
         if !visible(id, 64) {
             return Err(ApiError::unprocessable(
-                "bad_slurm_job_id",
+                ErrorCode::BadSlurmJobId,
                 format!("slurm_job_id = {id:?} is not 1 to 64 visible ASCII characters"),
             )
             .with_field("slurm_job_id"));
@@ -81,6 +90,19 @@ fn check_claim(req: &ClaimRequest) -> Result<(), ApiError> {
     Ok(())
 }
 
+/// Claim the next queued job under a lease (job id, worker, attempt).
+#[utoipa::path(
+    post,
+    path = "/claim",
+    operation_id = "claim_job",
+    tag = "worker",
+    request_body = ClaimRequest,
+    responses(
+        (status = 200, description = "Claimed", body = ClaimResponse),
+        (status = 204, description = "No job is queued"),
+        (status = 422, description = "`bad_worker_name`, `solver_version_mismatch`, `bad_slurm_job_id`, `invalid_body`", body = ApiError),
+    )
+)]
 async fn claim(
     State(api): State<WorkerApi>,
     req: Result<Json<ClaimRequest>, JsonRejection>,
@@ -120,6 +142,21 @@ async fn claim(
     }
 }
 
+/// The lease holder is alive.
+#[utoipa::path(
+    post,
+    path = "/jobs/{id}/heartbeat",
+    operation_id = "heartbeat_job",
+    tag = "worker",
+    params(("id" = u64, Path, description = "Job id")),
+    request_body = LeaseBody,
+    responses(
+        (status = 204, description = "Done; the lease holds"),
+        (status = 404, description = "`not_found`: no such job id", body = ApiError),
+        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
+        (status = 422, description = "`invalid_body`", body = ApiError),
+    )
+)]
 async fn heartbeat(
     State(api): State<WorkerApi>,
     Path(id): Path<String>,
@@ -130,6 +167,21 @@ async fn heartbeat(
     answer(api.queue.heartbeat(&lease).await?, &lease)
 }
 
+/// Progress of the lease holder (also a heartbeat).
+#[utoipa::path(
+    post,
+    path = "/jobs/{id}/progress",
+    operation_id = "report_job_progress",
+    tag = "worker",
+    params(("id" = u64, Path, description = "Job id")),
+    request_body = ProgressBody,
+    responses(
+        (status = 204, description = "Done; the lease holds"),
+        (status = 404, description = "`not_found`: no such job id", body = ApiError),
+        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
+        (status = 422, description = "`invalid_body`, `bad_progress`", body = ApiError),
+    )
+)]
 async fn progress(
     State(api): State<WorkerApi>,
     Path(id): Path<String>,
@@ -138,7 +190,7 @@ async fn progress(
     let b = body(b)?;
     if b.increment < 0 || !b.u.is_finite() {
         return Err(ApiError::unprocessable(
-            "bad_progress",
+            ErrorCode::BadProgress,
             format!(
                 "increment = {} and u = {} must be a count and a finite displacement",
                 b.increment, b.u
@@ -156,6 +208,21 @@ async fn progress(
 /// Longest failure reason stored (bytes); the rest is cut.
 const MAX_REASON: usize = 8 << 10;
 
+/// The lease holder gives up: the job fails with the reason (not retried).
+#[utoipa::path(
+    post,
+    path = "/jobs/{id}/fail",
+    operation_id = "fail_job",
+    tag = "worker",
+    params(("id" = u64, Path, description = "Job id")),
+    request_body = FailBody,
+    responses(
+        (status = 204, description = "Done; the lease holds"),
+        (status = 404, description = "`not_found`: no such job id", body = ApiError),
+        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
+        (status = 422, description = "`invalid_body`, `invalid_error_code`", body = ApiError),
+    )
+)]
 async fn fail(
     State(api): State<WorkerApi>,
     Path(id): Path<String>,
@@ -164,7 +231,7 @@ async fn fail(
     let b = body(b)?;
     if !is_code(&b.code) {
         return Err(ApiError::unprocessable(
-            "invalid_error_code",
+            ErrorCode::InvalidErrorCode,
             format!(
                 "code {:?} is not an error code: 1 to 40 lowercase letters and underscores",
                 b.code
@@ -196,6 +263,22 @@ fn is_code(code: &str) -> bool {
         && code.chars().all(|c| c.is_ascii_lowercase() || c == '_')
 }
 
+/// The lease holder gives the job back unfinished (shutdown); it is queued
+/// again and the attempt does not count.
+#[utoipa::path(
+    post,
+    path = "/jobs/{id}/release",
+    operation_id = "release_job",
+    tag = "worker",
+    params(("id" = u64, Path, description = "Job id")),
+    request_body = LeaseBody,
+    responses(
+        (status = 204, description = "Done; the lease holds"),
+        (status = 404, description = "`not_found`: no such job id", body = ApiError),
+        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
+        (status = 422, description = "`invalid_body`", body = ApiError),
+    )
+)]
 async fn release(
     State(api): State<WorkerApi>,
     Path(id): Path<String>,

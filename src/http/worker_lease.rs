@@ -2,7 +2,7 @@
 //! (job id from the path, worker and attempt from the body or query), and
 //! the answer a lease status gives (204, or 409 `lease_lost`).
 
-use super::{parse_id, ApiError};
+use super::{parse_id, ApiError, ErrorCode};
 use crate::config::Settings;
 use crate::queue::{Lease, LeaseStatus, QueueError, SqliteQueue};
 use crate::worker::PoolHandle;
@@ -34,7 +34,7 @@ impl From<QueueError> for ApiError {
 
 pub(super) fn body<T>(body: Result<Json<T>, JsonRejection>) -> Result<T, ApiError> {
     body.map(|Json(t)| t)
-        .map_err(|r| ApiError::new(r.status(), "invalid_body", r.body_text()))
+        .map_err(|r| ApiError::new(r.status(), ErrorCode::InvalidBody, r.body_text()))
 }
 
 /// The lease named by the path and the worker's name and attempt.
@@ -51,7 +51,7 @@ pub(super) fn answer(status: LeaseStatus, lease: &Lease) -> Result<StatusCode, A
     match status {
         LeaseStatus::Held => Ok(StatusCode::NO_CONTENT),
         LeaseStatus::Lost => Err(ApiError::conflict(
-            "lease_lost",
+            ErrorCode::LeaseLost,
             format!(
                 "job {} is not held by worker {:?} on attempt {}: it was cancelled or \
                  finished, or its lease lapsed and it was queued again; drop it",

@@ -8,7 +8,7 @@
 //! killed worker) leaves no file behind and the job as it was.
 
 use super::worker_lease::{answer, lease, WorkerApi};
-use super::ApiError;
+use super::{ApiError, ErrorCode};
 use crate::queue::{Completion, JobQueue, LeaseStatus, Progress};
 use crate::results::reader::read_history;
 use crate::worker::protocol::{hex, ResultQuery};
@@ -61,7 +61,7 @@ impl Drop for PartialFile {
     }
 }
 
-fn bad(code: &'static str, message: String) -> ApiError {
+fn bad(code: ErrorCode, message: String) -> ApiError {
     ApiError::unprocessable(code, message)
 }
 
@@ -72,7 +72,7 @@ fn check(q: &ResultQuery) -> Result<(), ApiError> {
             .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b));
     if !hex_ok {
         return Err(bad(
-            "bad_checksum",
+            ErrorCode::BadChecksum,
             format!("sha256 = {:?} is not 64 lowercase hex digits", q.sha256),
         )
         .with_field("sha256"));
@@ -82,7 +82,7 @@ fn check(q: &ResultQuery) -> Result<(), ApiError> {
         || !q.u.is_finite()
     {
         return Err(bad(
-            "bad_completion",
+            ErrorCode::BadCompletion,
             format!(
                 "solve_seconds = {}, increment = {}, u = {}: a time >= 0, a count and a \
                  finite displacement are expected",
@@ -110,7 +110,7 @@ async fn receive(
         let chunk = chunk.map_err(|e| {
             ApiError::new(
                 StatusCode::BAD_REQUEST,
-                "upload_interrupted",
+                ErrorCode::UploadInterrupted,
                 format!("the upload broke off after {n} bytes: {e}"),
             )
         })?;
@@ -132,11 +132,30 @@ async fn receive(
 fn too_large(limit: u64) -> ApiError {
     ApiError::new(
         StatusCode::PAYLOAD_TOO_LARGE,
-        "result_too_large",
+        ErrorCode::ResultTooLarge,
         format!("a result file may have at most {limit} bytes"),
     )
 }
 
+/// Upload the finished result file and complete the job: stored as
+/// `<job>.h5.partial`, checked against `sha256` and opened, then renamed
+/// and the job marked succeeded while the lease holds.
+#[utoipa::path(
+    put,
+    path = "/jobs/{id}/result",
+    operation_id = "upload_job_result",
+    tag = "worker",
+    params(("id" = u64, Path, description = "Job id"), ResultQuery),
+    request_body(content = [u8], content_type = "application/x-hdf5", description = "The result file"),
+    responses(
+        (status = 204, description = "Stored; the job succeeded"),
+        (status = 400, description = "`upload_interrupted`", body = ApiError),
+        (status = 404, description = "`not_found`: no such job id", body = ApiError),
+        (status = 409, description = "`lease_lost`, `upload_in_progress`", body = ApiError),
+        (status = 413, description = "`result_too_large`", body = ApiError),
+        (status = 422, description = "`bad_query`, `bad_checksum`, `bad_completion`, `checksum_mismatch`, `invalid_result`", body = ApiError),
+    )
+)]
 pub async fn put_result(
     State(api): State<WorkerApi>,
     Path(id): Path<String>,
@@ -162,7 +181,7 @@ async fn store_result(
     headers: &HeaderMap,
     body: &mut Option<Body>,
 ) -> Result<StatusCode, ApiError> {
-    let Query(q) = query.map_err(|e| bad("bad_query", e.body_text()))?;
+    let Query(q) = query.map_err(|e| bad(ErrorCode::BadQuery, e.body_text()))?;
     check(&q)?;
     let lease = lease(id, q.worker.clone(), q.attempt)?;
     let limit = api.settings.max_upload_bytes;
@@ -177,7 +196,7 @@ async fn store_result(
     answer(api.queue.heartbeat(&lease).await?, &lease)?;
     let Some(_slot) = UploadSlot::take(&api.uploads, lease.job_id) else {
         return Err(ApiError::conflict(
-            "upload_in_progress",
+            ErrorCode::UploadInProgress,
             format!("a result of job {} is being received already", lease.job_id),
         ));
     };
@@ -207,7 +226,7 @@ async fn store_result(
             "upload with a wrong checksum refused"
         );
         return Err(bad(
-            "checksum_mismatch",
+            ErrorCode::ChecksumMismatch,
             format!(
                 "the {bytes} bytes received have SHA-256 {digest}, not the {} sent; nothing \
                  was stored",
@@ -221,7 +240,7 @@ async fn store_result(
         .map_err(ApiError::internal)?
         .map_err(|e| {
             bad(
-                "invalid_result",
+                ErrorCode::InvalidResult,
                 format!("the upload is not a result file: {e}"),
             )
         })?;

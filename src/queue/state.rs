@@ -14,8 +14,11 @@ use serde::Serialize;
 /// Claims after which an orphaned job fails instead of being queued again.
 pub const MAX_ATTEMPTS: i64 = 3;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// A job's state: `queued` -> `running` -> `succeeded` | `failed` |
+/// `cancelled` (a running job whose lease lapses is `queued` again).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
+#[schema(as = State)]
 pub enum JobState {
     Queued,
     Running,

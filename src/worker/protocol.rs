@@ -17,12 +17,13 @@
 
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
+use utoipa::{IntoParams, ToSchema};
 
 /// What a worker must match or use: it refuses a server of another solver
 /// version (content hashes would name results it did not compute), and
 /// writes result files with the server's frame stride, so they are the
 /// files the local pool would write.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 pub struct WorkerConfig {
     pub solver_version: String,
     pub frame_stride: usize,
@@ -30,7 +31,7 @@ pub struct WorkerConfig {
     pub lease_timeout_seconds: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ClaimRequest {
     /// Unique per worker process; names starting `local:` are the
@@ -42,7 +43,7 @@ pub struct ClaimRequest {
     pub slurm_job_id: Option<String>,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
 pub struct ClaimResponse {
     pub job_id: i64,
     pub attempt: i64,
@@ -50,18 +51,23 @@ pub struct ClaimResponse {
     pub u_max: f64,
     /// The job's parameters exactly as stored (the text the local pool
     /// parses), so both parse the same numbers.
+    #[schema(value_type = crate::params::JobParams)]
     pub params: Box<RawValue>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The lease a call is made under.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(as = Lease)]
 pub struct LeaseBody {
     pub worker: String,
     pub attempt: i64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The lease and the job's progress.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(as = LeaseProgress)]
 pub struct ProgressBody {
     pub worker: String,
     pub attempt: i64,
@@ -70,8 +76,10 @@ pub struct ProgressBody {
     pub u: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The lease and why the job failed.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(as = LeaseFailure)]
 pub struct FailBody {
     pub worker: String,
     pub attempt: i64,
@@ -88,16 +96,22 @@ fn internal() -> String {
 }
 
 /// Query of the upload; the body is the finished result file.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct ResultQuery {
+    /// The lease's worker name.
     pub worker: String,
+    /// The lease's attempt.
     pub attempt: i64,
     /// SHA-256 of the body, 64 lowercase hex digits; the server stores the
     /// file only if its own digest of what arrived matches.
     pub sha256: String,
+    /// Wall time of the solve (s).
     pub solve_seconds: f64,
+    /// Converged increments.
     pub increment: i64,
+    /// Final driver displacement (mm).
     pub u: f64,
 }
 

@@ -4,6 +4,7 @@
 //! short driver travel so a solve takes seconds.
 
 mod browser;
+mod contract;
 mod crash;
 mod discrepancy;
 mod guard;

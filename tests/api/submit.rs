@@ -128,12 +128,49 @@ async fn the_openapi_document_covers_every_route() {
     let app = spawn_app(root.path(), 0).await;
     let doc = app.get_json("/v1/openapi.json").await;
     assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
-    for (method, path) in spp::http::ROUTES {
-        assert!(
-            doc["paths"][path][method].is_object(),
-            "{method} {path} missing"
-        );
+    // Exactly the routes of ROUTES, each with its own operationId.
+    let mut documented = Vec::new();
+    let mut ids = std::collections::BTreeSet::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            documented.push((method.clone(), path.clone()));
+            let id = op["operationId"].as_str().unwrap_or("");
+            assert!(
+                !id.is_empty() && ids.insert(id.to_string()),
+                "{method} {path}: {id:?}"
+            );
+            assert!(op["responses"]["default"].is_object(), "{method} {path}");
+        }
     }
+    documented.sort();
+    let mut expected: Vec<(String, String)> = spp::http::ROUTES
+        .iter()
+        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .collect();
+    expected.sort();
+    assert_eq!(documented, expected);
+    // The fields of the request types, with the required ones.
+    let schemas = &doc["components"]["schemas"];
+    assert_eq!(schemas["SweepSpec"]["required"], json!(["name"]));
+    assert_eq!(schemas["SweepSpec"]["additionalProperties"], false);
+    let every = serde_json::to_value(spp::params::JobParams {
+        stop_at_snap: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let mut fields: Vec<&String> = every.as_object().unwrap().keys().collect();
+    fields.sort();
+    let mut documented: Vec<&String> = schemas["JobParams"]["properties"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    documented.sort();
+    assert_eq!(documented, fields);
+    assert_eq!(
+        schemas["ClaimRequest"]["required"],
+        json!(["worker", "solver_version"])
+    );
     // grid and zip take exactly the names of JobParams, and the server
     // takes every one of them there.
     let spec = &doc["components"]["schemas"]["SweepSpec"]["properties"];
