@@ -17,8 +17,14 @@ use std::time::Instant;
 pub struct SimulateArgs {
     #[command(flatten)]
     pub job: JobArgs,
-    /// Solver threads.
-    #[arg(long, default_value_t = 1)]
+    /// Solver threads; by default 2 (1 on a one-core machine): on 2 cores a
+    /// single run to separation (s = 0.5) takes 0.61 of the wall time of one
+    /// thread (BENCHMARKS.md); more threads are not measured. Results differ
+    /// between thread counts in the last digits, since the assembly sums in
+    /// another order (a coarse run's peaks agree to 7 digits), and are
+    /// identical run to run for a given count. The service's pool runs each
+    /// job on one thread and as many jobs as it has cores.
+    #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
     /// Result file (HDF5, schema spp-result/2; see docs/results.md).
     #[arg(long)]
@@ -30,6 +36,11 @@ pub struct SimulateArgs {
     /// the active-set passes and the time split.
     #[arg(long)]
     pub verbose: bool,
+}
+
+/// Two solver threads, or one where the machine has one core.
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(2))
 }
 
 impl SimulateArgs {
