@@ -76,7 +76,7 @@ fn page_routes() -> OpenApiRouter<AppState> {
 }
 
 /// The OpenAPI document of every route (before `openapi::finish`).
-pub fn documented() -> utoipa::openapi::OpenApi {
+fn documented() -> utoipa::openapi::OpenApi {
     let mut doc = api_routes().into_openapi();
     doc.merge(page_routes().into_openapi());
     doc.nest("/v1/worker", worker_api::routes().into_openapi())
