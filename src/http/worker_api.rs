@@ -5,7 +5,7 @@
 //! lease the worker presents (`worker_lease.rs`); a lease that no longer
 //! holds gets 409 `lease_lost` and changes nothing.
 
-use super::worker_lease::{answer, body, lease, WorkerApi};
+use super::worker_lease::{answer, body, lease, LeaseAnswers, WorkerApi};
 use super::{worker_upload, ApiError, ErrorCode};
 use crate::queue::{JobQueue, LeaseStatus, Progress};
 use crate::sweep::SOLVER_VERSION;
@@ -150,12 +150,7 @@ async fn claim(
     tag = "worker",
     params(("id" = u64, Path, description = "Job id")),
     request_body = LeaseBody,
-    responses(
-        (status = 204, description = "Done; the lease holds"),
-        (status = 404, description = "`not_found`: no such job id", body = ApiError),
-        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
-        (status = 422, description = "`invalid_body`", body = ApiError),
-    )
+    responses(LeaseAnswers)
 )]
 async fn heartbeat(
     State(api): State<WorkerApi>,
@@ -175,12 +170,7 @@ async fn heartbeat(
     tag = "worker",
     params(("id" = u64, Path, description = "Job id")),
     request_body = ProgressBody,
-    responses(
-        (status = 204, description = "Done; the lease holds"),
-        (status = 404, description = "`not_found`: no such job id", body = ApiError),
-        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
-        (status = 422, description = "`invalid_body`, `bad_progress`", body = ApiError),
-    )
+    responses(LeaseAnswers)
 )]
 async fn progress(
     State(api): State<WorkerApi>,
@@ -216,12 +206,7 @@ const MAX_REASON: usize = 8 << 10;
     tag = "worker",
     params(("id" = u64, Path, description = "Job id")),
     request_body = FailBody,
-    responses(
-        (status = 204, description = "Done; the lease holds"),
-        (status = 404, description = "`not_found`: no such job id", body = ApiError),
-        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
-        (status = 422, description = "`invalid_body`, `invalid_error_code`", body = ApiError),
-    )
+    responses(LeaseAnswers)
 )]
 async fn fail(
     State(api): State<WorkerApi>,
@@ -272,12 +257,7 @@ fn is_code(code: &str) -> bool {
     tag = "worker",
     params(("id" = u64, Path, description = "Job id")),
     request_body = LeaseBody,
-    responses(
-        (status = 204, description = "Done; the lease holds"),
-        (status = 404, description = "`not_found`: no such job id", body = ApiError),
-        (status = 409, description = "`lease_lost`: drop the job", body = ApiError),
-        (status = 422, description = "`invalid_body`", body = ApiError),
-    )
+    responses(LeaseAnswers)
 )]
 async fn release(
     State(api): State<WorkerApi>,

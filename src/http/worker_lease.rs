@@ -46,6 +46,25 @@ pub(super) fn lease(raw_id: &str, worker: String, attempt: i64) -> Result<Lease,
     })
 }
 
+/// The answers of a call made under a lease, as the OpenAPI document
+/// lists them (`responses(LeaseAnswers)`): what [`lease`], [`body`] and
+/// [`answer`] give. Never built: its variants describe the answers.
+#[derive(utoipa::IntoResponses)]
+#[allow(dead_code)]
+pub(super) enum LeaseAnswers {
+    #[response(status = 204, description = "Done; the lease holds")]
+    Held,
+    #[response(status = 404, description = "`not_found`: no such job id")]
+    NoJob(ApiError),
+    #[response(status = 409, description = "`lease_lost`: drop the job")]
+    Lost(ApiError),
+    #[response(
+        status = 422,
+        description = "`invalid_body`; `bad_progress` (progress), `invalid_error_code` (fail)"
+    )]
+    Invalid(ApiError),
+}
+
 /// 204 while the lease holds, else 409 `lease_lost`.
 pub(super) fn answer(status: LeaseStatus, lease: &Lease) -> Result<StatusCode, ApiError> {
     match status {
