@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use spp_solver::contact::law::Adhesion;
 use spp_solver::mesh::SppGeometry;
-use spp_solver::spp::SppParams;
+use spp_solver::spp::{SppParams, MAX_INCREMENT};
 use utoipa::ToSchema;
 
 /// One job's physical and numerical parameters, every one optional (the
@@ -54,6 +54,17 @@ pub struct JobParams {
     /// of jobs without it are those of earlier versions.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub stop_at_snap: bool,
+    /// Largest increment of driver travel (mm), in [0.001, 1]: halve it to
+    /// check that a result does not depend on the increments (the snap is
+    /// passed with far smaller ones in any case). Omitted from the JSON at
+    /// its default, so the content hashes of jobs that leave it are those
+    /// of earlier versions.
+    #[serde(skip_serializing_if = "is_default_increment")]
+    pub max_increment: f64,
+}
+
+fn is_default_increment(v: &f64) -> bool {
+    *v == MAX_INCREMENT
 }
 
 /// Kinetic energy (N mm) of a dynamic event: quasi-static increments stay
@@ -99,6 +110,7 @@ impl Default for JobParams {
             shear_strength: 0.0,
             tip_contact: false,
             stop_at_snap: false,
+            max_increment: MAX_INCREMENT,
         }
     }
 }
@@ -160,6 +172,7 @@ impl JobParams {
             check("adhesion_work", self.adhesion_work.unwrap_or(0.0), self.adhesion_work.is_none_or(|w| (0.0..=10.0).contains(&w)), "[0, 10] J/m^2 or null"),
             check("adhesion_range", self.adhesion_range, (MIN_ADHESION_RANGE..=1.0).contains(&self.adhesion_range), "[0.001, 1] mm"),
             check("shear_strength", self.shear_strength, (0.0..=10.0).contains(&self.shear_strength), "[0, 10] MPa"),
+            check("max_increment", self.max_increment, (MIN_TRAVEL..=1.0).contains(&self.max_increment), "[0.001, 1] mm"),
         ];
         let errors: Vec<FieldError> = checks.into_iter().filter_map(Result::err).collect();
         if errors.is_empty() {
@@ -222,6 +235,7 @@ impl JobParams {
                 work: 1e-3 * w,
                 range: self.adhesion_range,
             }),
+            max_increment: self.max_increment,
             threads,
             ..SppParams::default()
         }
@@ -307,6 +321,31 @@ mod tests {
         };
         assert_ne!(p.to_json(), zero.to_json(), "serde keeps the sign");
         assert_eq!(p.normalized().to_json(), zero.to_json());
+    }
+
+    // The default increment leaves the JSON (and so the content hash) as
+    // it was without the field; another one is written, reaches the
+    // solver, and is refused outside its range.
+    #[test]
+    fn max_increment_is_written_only_when_it_is_not_the_default() {
+        let default = JobParams::default();
+        assert!(!default.to_json().contains("max_increment"));
+        let halved = JobParams {
+            max_increment: 0.1,
+            ..JobParams::default()
+        };
+        assert!(halved.to_json().contains(r#""max_increment":0.1"#));
+        assert_eq!(halved.to_spp(1).max_increment, 0.1);
+        let back: JobParams = serde_json::from_str(&halved.to_json()).unwrap();
+        assert_eq!(back, halved);
+        for bad in [0.0, 1e-4, 1.5] {
+            let p = JobParams {
+                max_increment: bad,
+                ..JobParams::default()
+            };
+            let errs = p.validate().unwrap_err();
+            assert_eq!(errs[0].field, "max_increment", "{bad}");
+        }
     }
 
     #[test]

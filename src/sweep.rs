@@ -12,6 +12,7 @@ use crate::params::JobParams;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use sha2::{Digest, Sha256};
+use spp_solver::spp::MAX_INCREMENT;
 use std::collections::BTreeMap;
 use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Schema, Type};
 use utoipa::openapi::RefOr;
@@ -143,8 +144,10 @@ const MAX_REPORTED: usize = 50;
 fn known_fields() -> Map<String, Value> {
     match serde_json::to_value(JobParams::default()) {
         Ok(Value::Object(mut m)) => {
-            // Left out of the JSON when false (see `JobParams::stop_at_snap`).
+            // Left out of the JSON at their defaults (see
+            // `JobParams::stop_at_snap` and `JobParams::max_increment`).
             m.insert("stop_at_snap".into(), Value::Bool(false));
+            m.insert("max_increment".into(), MAX_INCREMENT.into());
             m
         }
         _ => unreachable!("JobParams serializes to an object"),

@@ -53,6 +53,10 @@ pub struct JobArgs {
     /// Finish at the onset of the snap (the quasi-static part only).
     #[arg(long)]
     pub stop_at_snap: bool,
+    /// Largest increment of driver travel (mm); halve it to check that a
+    /// result does not depend on the increments.
+    #[arg(long, default_value_t = spp_solver::spp::MAX_INCREMENT)]
+    pub max_increment: f64,
 }
 
 impl JobArgs {
@@ -73,6 +77,7 @@ impl JobArgs {
             shear_strength: self.shear_strength,
             tip_contact: self.tip_contact,
             stop_at_snap: self.stop_at_snap,
+            max_increment: self.max_increment,
         }
     }
 }

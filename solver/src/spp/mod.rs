@@ -8,5 +8,5 @@ pub mod record;
 pub mod run;
 pub mod setup;
 
-pub use params::{LinearSolverChoice, SppParams};
+pub use params::{LinearSolverChoice, SppParams, MAX_INCREMENT};
 pub use run::{run_spp, SppError, SppRun, SppSummary};

@@ -67,6 +67,10 @@ pub enum LinearSolverChoice {
     LaggedCholesky,
 }
 
+/// The default largest increment of driver travel (mm); BENCHMARKS.md has
+/// what halving it changes.
+pub const MAX_INCREMENT: f64 = 0.2;
+
 impl Default for SppParams {
     fn default() -> Self {
         SppParams {
@@ -80,7 +84,7 @@ impl Default for SppParams {
             damping: 1e4,
             penalty_factor: 20.0,
             separation_margin: 0.5,
-            max_increment: 0.2,
+            max_increment: MAX_INCREMENT,
             tip_contact: false,
             adhesion: None,
             shear_strength: 0.0,
