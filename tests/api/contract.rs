@@ -117,6 +117,7 @@ fn every_param() -> Value {
         u_max: Some(0.02),
         adhesion_work: Some(0.0),
         stop_at_snap: true,
+        max_increment: 0.1,
         ..JobParams::default()
     };
     let v = serde_json::to_value(&p).unwrap();
@@ -124,6 +125,7 @@ fn every_param() -> Value {
         "lx",
         "tip_contact",
         "stop_at_snap",
+        "max_increment",
         "u_max",
         "adhesion_work",
     ];

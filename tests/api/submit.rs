@@ -153,8 +153,10 @@ async fn the_openapi_document_covers_every_route() {
     let schemas = &doc["components"]["schemas"];
     assert_eq!(schemas["SweepSpec"]["required"], json!(["name"]));
     assert_eq!(schemas["SweepSpec"]["additionalProperties"], false);
+    // (The fields written only off their defaults set off them.)
     let every = serde_json::to_value(spp::params::JobParams {
         stop_at_snap: true,
+        max_increment: 0.1,
         ..Default::default()
     })
     .unwrap();
