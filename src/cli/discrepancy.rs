@@ -6,7 +6,7 @@
 use super::progress::Progress;
 use crate::config::Settings;
 use crate::discrepancy::request::check_model_geometry;
-use crate::discrepancy::synth::{synthesize, SynthSpec};
+use crate::discrepancy::synth::{synthesize, Imperfections, SynthSpec};
 use crate::discrepancy::{observe, report, run as run_workflow, ModelPoint, Settings as Workflow};
 use crate::local_service::LocalService;
 use crate::measured::read_folder;
@@ -96,6 +96,28 @@ pub struct SynthArgs {
     pub origin_min: f64,
     #[arg(long, default_value_t = 2.0)]
     pub origin_max: f64,
+    /// Load-cell drift: a linear trend, this fraction of each run's peak
+    /// |force| per mm of logged displacement.
+    #[arg(long, default_value_t = 0.0)]
+    pub drift: f64,
+    /// Stick-slip near the shear peak: a sawtooth of this peak-to-peak
+    /// fraction of each run's peak |force|.
+    #[arg(long, default_value_t = 0.0)]
+    pub stick_slip: f64,
+    /// Period of the stick-slip sawtooth (mm).
+    #[arg(long, default_value_t = 0.2)]
+    pub stick_slip_period: f64,
+    /// The sawtooth acts within this distance of the shear peak (mm).
+    #[arg(long, default_value_t = 0.5)]
+    pub stick_slip_window: f64,
+    /// Each run's true l_x differs from the stated one by up to this
+    /// (uniform); the header states the nominal value.
+    #[arg(long, default_value_t = 0.0)]
+    pub lx_error: f64,
+    /// Uneven sampling: each sample moves by up to +-jitter/2 of the sample
+    /// step, in [0, 1).
+    #[arg(long, default_value_t = 0.0)]
+    pub sample_jitter: f64,
     #[command(flatten)]
     pub service: ServiceArgs,
 }
@@ -198,6 +220,27 @@ pub fn run_discrepancy(args: DiscrepancyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The tribometer imperfections of `args`, each within its range.
+fn imperfections(args: &SynthArgs) -> anyhow::Result<Imperfections> {
+    anyhow::ensure!(args.drift.is_finite(), "--drift must be a number");
+    anyhow::ensure!(
+        args.stick_slip >= 0.0 && args.stick_slip_period > 0.0 && args.stick_slip_window >= 0.0,
+        "--stick-slip must be >= 0, --stick-slip-period > 0 and --stick-slip-window >= 0"
+    );
+    anyhow::ensure!(
+        (0.0..0.5).contains(&args.lx_error) && (0.0..1.0).contains(&args.sample_jitter),
+        "--lx-error must be in [0, 0.5) and --sample-jitter in [0, 1)"
+    );
+    Ok(Imperfections {
+        drift: args.drift,
+        stick_slip: args.stick_slip,
+        stick_slip_period: args.stick_slip_period,
+        stick_slip_window: args.stick_slip_window,
+        lx_error: args.lx_error,
+        sample_jitter: args.sample_jitter,
+    })
+}
+
 pub fn run_synth(args: SynthArgs) -> anyhow::Result<()> {
     let t = Instant::now();
     let configurations = parse_configs(&args.configs)?;
@@ -205,6 +248,7 @@ pub fn run_synth(args: SynthArgs) -> anyhow::Result<()> {
         args.noise >= 0.0 && args.sample_step > 0.0 && args.origin_max >= args.origin_min,
         "--noise must be >= 0, --sample-step > 0 and --origin-max >= --origin-min"
     );
+    let imperfections = imperfections(&args)?;
     let mut point = ModelPoint::baseline(args.mu, args.shear_modulus);
     point.adhesion_work = args.adhesion_work;
     point.adhesion_range = args.adhesion_range;
@@ -219,6 +263,7 @@ pub fn run_synth(args: SynthArgs) -> anyhow::Result<()> {
         origin_range: (args.origin_min, args.origin_max),
         sample_step: args.sample_step,
         pillar_height: 4.8,
+        imperfections,
     };
     let s = args.service.clone();
     let runs = runtime()?.block_on(async move {

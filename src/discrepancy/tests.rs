@@ -63,6 +63,7 @@ fn workflow(hidden: ModelPoint, configurations: Vec<(f64, f64)>, seed: u64) -> s
         origin_range: (0.5, 2.0),
         sample_step: 0.01,
         pillar_height: 4.8,
+        imperfections: Default::default(),
     };
     let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
     let obs: Vec<_> = runs
@@ -165,6 +166,7 @@ fn common_misfits_count_the_same_points() {
         origin_range: (0.5, 1.0),
         sample_step: 0.01,
         pillar_height: 4.8,
+        imperfections: Default::default(),
     };
     let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
     let obs = vec![observe(&runs[0], 0.2, 0.6).unwrap()];
@@ -212,6 +214,7 @@ fn a_workflow_runs_at_most_the_bound_of_simulations() {
             origin_range: (0.5, 2.0),
             sample_step: 0.01,
             pillar_height: 4.8,
+            imperfections: Default::default(),
         };
         let runs = synthesize(&spec, &mut Surrogate { calls: 0 }).unwrap();
         let obs: Vec<_> = runs.iter().map(|r| observe(r, 0.2, 0.6).unwrap()).collect();
