@@ -187,11 +187,12 @@ pub fn synthesize(
         let peak = |v: &[f64]| v.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
         let (ps, pn) = (peak(&sim.shear), peak(&sim.normal));
         let (ss, sn) = (spec.noise * ps, spec.noise * pn);
-        let u_peak = sim.u[sim
-            .shear
-            .iter()
-            .enumerate()
-            .fold(0, |b, (i, &v)| if v > sim.shear[b] { i } else { b })];
+        let u_peak =
+            sim.u[sim
+                .shear
+                .iter()
+                .enumerate()
+                .fold(0, |b, (i, &v)| if v > sim.shear[b] { i } else { b })];
         let end = origin + sim.u[sim.u.len() - 1];
         let n = (end / spec.sample_step).floor() as usize + 1;
         let mut run = MeasuredRun {
@@ -334,7 +335,11 @@ mod tests {
         }
         let range = saw.iter().fold(f64::MIN, |m, &v| m.max(v))
             - saw.iter().fold(f64::MAX, |m, &v| m.min(v));
-        assert!(saw.len() > 20 && range > 0.09, "{} samples, range {range}", saw.len());
+        assert!(
+            saw.len() > 20 && range > 0.09,
+            "{} samples, range {range}",
+            saw.len()
+        );
     }
 
     /// The ramp, recording the l_x of each request.
@@ -351,7 +356,7 @@ mod tests {
     // samples stay in order within their bound and off the even grid.
     #[test]
     fn runs_carry_a_hidden_lx_error_and_uneven_samples() {
-        let stated = [1.0, 0.75, 0.5, 0.5];
+        let stated = [1.0, 1.0, 1.0, 1.0, 0.75, 0.5];
         let mut spec = plain(stated.iter().map(|&lx| (lx, 2.8)).collect());
         spec.imperfections.lx_error = 0.04;
         spec.imperfections.sample_jitter = 0.8;
@@ -359,13 +364,24 @@ mod tests {
         let runs = synthesize(&spec, &mut model).unwrap();
         for ((run, &lx), &simulated) in runs.iter().zip(&stated).zip(&model.0) {
             assert_eq!(run.header["lx"], lx.to_string());
-            assert!(simulated <= 1.0 && (simulated - lx).abs() <= 0.04, "{simulated} for {lx}");
+            assert!(
+                simulated <= 1.0 && (simulated - lx).abs() <= 0.04,
+                "{simulated} for {lx}"
+            );
             let d = &run.displacement;
             assert!(d.windows(2).all(|w| w[1] > w[0]));
-            let off: Vec<f64> = d.iter().enumerate().map(|(i, &x)| x / 0.01 - i as f64).collect();
+            let off: Vec<f64> = d
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| x / 0.01 - i as f64)
+                .collect();
             assert!(off.iter().all(|o| o.abs() <= 0.4 + 1e-9));
             assert!(off.iter().filter(|o| o.abs() > 0.1).count() > d.len() / 2);
         }
-        assert!(model.0.iter().zip(&stated).all(|(a, b)| a != b), "{:?}", model.0);
+        assert!(
+            model.0.iter().zip(&stated).all(|(a, b)| a != b),
+            "{:?}",
+            model.0
+        );
     }
 }
