@@ -195,7 +195,7 @@ pub(super) fn candidate(
     let (mb, mc) = common_misfits(obs, base, &fit.prediction);
     let mut c = Candidate::fitted(
         effect,
-        &fit_parameters(effect, fit, g_ref),
+        &fit_parameters(effect, &fit.joint, g_ref),
         fit.misfit.gap(),
         fit.per_config.iter().map(Misfit::gap).collect(),
         aic(&fit.misfit, k),

@@ -2,6 +2,7 @@
 //! set of model points, the optimum of a surface with its figures, and the
 //! fitted parameters as reported.
 
+use super::interval::{joint_fit, Interval, JointFit};
 use super::misfit::{total, Misfit};
 use super::model::{Effect, ModelPoint, Request};
 use super::observed::Observed;
@@ -37,7 +38,9 @@ pub(super) struct Fit {
     pub(super) per_config: Vec<Misfit>,
     /// The prediction at the optimum.
     pub(super) prediction: Prediction,
-    pub(super) se: (f64, f64),
+    /// The joint fit with G free that the reported values and intervals
+    /// come from (see [`super::interval`]).
+    pub(super) joint: JointFit,
     pub(super) at_edge: bool,
 }
 
@@ -58,32 +61,48 @@ pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
         misfit: total(&per_config),
         per_config,
         prediction: pred,
-        se: s.standard_errors(obs, mu, p, k),
+        joint: joint_fit(obs, s, k, None),
         at_edge,
     }
 }
 
+/// A reported value with its 95% interval, and the standard error the
+/// interval implies when both its ends are found (half its width over
+/// 1.96).
+fn reported(value: f64, interval: Option<Interval>, units: &str) -> ParameterValue {
+    let se = interval
+        .filter(|i| !i.lower_open && !i.upper_open)
+        .map_or(f64::NAN, |i| (i.upper - i.lower) / (2.0 * 1.96));
+    ParameterValue::new(value, se, units).with_interval(interval)
+}
+
 /// The baseline's fitted parameters: mu and G.
-pub(super) fn fit_parameters_base(f: &Fit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
+pub(super) fn fit_parameters_base(j: &JointFit, g_ref: f64) -> BTreeMap<String, ParameterValue> {
     let mut m = BTreeMap::new();
-    m.insert("mu".into(), ParameterValue::new(f.mu, f.se.0, "1"));
+    m.insert("mu".into(), reported(j.mu, Some(j.mu_interval), "1"));
     m.insert(
         "shear_modulus".into(),
-        ParameterValue::new(f.scale * g_ref, f64::NAN, "MPa"),
+        reported(j.scale * g_ref, Some(j.scale_interval.scaled(g_ref)), "MPa"),
     );
     m
 }
 
 pub(super) fn fit_parameters(
     effect: Effect,
-    f: &Fit,
+    j: &JointFit,
     g_ref: f64,
 ) -> BTreeMap<String, ParameterValue> {
-    let mut m = fit_parameters_base(f, g_ref);
+    let mut m = fit_parameters_base(j, g_ref);
     if let Some((name, units)) = effect.parameter() {
+        // The physical value is the scale times the node value (W / G and
+        // tau0 / G are what the nodes fix).
         m.insert(
             name.into(),
-            ParameterValue::new(f.scale * f.p, f.scale * f.se.1, units),
+            reported(
+                j.scale * j.p,
+                j.p_interval.map(|i| i.scaled(j.scale)),
+                units,
+            ),
         );
     } else {
         m.insert(

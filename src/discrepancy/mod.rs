@@ -12,6 +12,7 @@
 
 mod candidates;
 mod fit;
+pub mod interval;
 mod locate;
 pub mod misfit;
 pub mod model;

@@ -4,6 +4,7 @@
 //! baseline vs improved per configuration, the residual map, each
 //! configuration's best mu against l_x).
 
+use super::interval::Interval;
 use super::model::Effect;
 use super::observed::Phase;
 use crate::plot::{line_plot, Series, PALETTE};
@@ -14,12 +15,17 @@ use std::collections::BTreeMap;
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
-/// A fitted value with its standard error (None where not estimated).
+/// A fitted value with its standard error and 95% interval (None where
+/// not estimated; see [`super::interval`] for how).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ParameterValue {
     pub value: f64,
     pub uncertainty: Option<f64>,
     pub units: String,
+    pub interval: Option<Interval>,
+    /// False when the interval spans the whole simulated range: the data
+    /// do not determine the parameter.
+    pub identifiable: bool,
 }
 
 impl ParameterValue {
@@ -28,7 +34,15 @@ impl ParameterValue {
             value,
             uncertainty: uncertainty.is_finite().then_some(uncertainty),
             units: units.into(),
+            interval: None,
+            identifiable: true,
         }
+    }
+
+    pub fn with_interval(mut self, interval: Option<Interval>) -> ParameterValue {
+        self.identifiable = interval.is_none_or(|i| i.identifiable());
+        self.interval = interval;
+        self
     }
 }
 
@@ -177,6 +191,12 @@ pub struct Report {
     /// The final model's fitted values (the baseline's for `none`).
     pub parameters: BTreeMap<String, ParameterValue>,
     pub baseline_parameters: BTreeMap<String, ParameterValue>,
+    /// Lag-1 autocorrelation of the final fit's residuals along the curves,
+    /// behind its intervals (their variance inflation is (1 + r) / (1 - r)).
+    pub residual_correlation: f64,
+    /// The final surface's error at the reported optimum: a simulation
+    /// there against the interpolation, RMS over the RMS measured force.
+    pub surface_error: f64,
     /// Overall gap of the confirmed baseline and of the confirmed final model.
     pub gap_before: f64,
     pub gap_after: f64,
@@ -230,28 +250,56 @@ fn summary(s: &mut String, r: &Report) -> fmt::Result {
     Ok(())
 }
 
-/// The fitted parameters with their standard errors.
+/// The fitted parameters with their 95% intervals and standard errors.
 fn parameters(s: &mut String, r: &Report) -> fmt::Result {
     writeln!(
         s,
-        "## Parameters\n\n| name | value | standard error | units |\n|---|---|---|---|"
+        "## Parameters\n\n| name | value | 95% interval | standard error | units |\n\
+         |---|---|---|---|---|"
     )?;
     for (k, v) in &r.parameters {
         writeln!(
             s,
-            "| {k} | {:.5} | {} | {} |",
+            "| {k} | {:.5} | {} | {} | {} |",
             v.value,
+            interval_text(v),
             or_dash(v.uncertainty),
             v.units
         )?;
     }
     writeln!(
         s,
-        "\nStandard errors come from the curvature of the residual sum of squares and treat \
-         the grid points as independent; the residuals are correlated along each curve, so \
-         they are lower bounds.\n"
+        "\nValues and 95% intervals come from a joint least-squares fit of mu, the effect's \
+         parameter and G (one force scale over every point) on the named model's surface; \
+         the intervals are profile-likelihood intervals with the residual variance inflated \
+         for the residuals' correlation along each curve (the grid points are not \
+         independent). An end marked < or > is the end of the simulated range: the bound \
+         lies beyond it; a parameter open at both ends is not identifiable from these data. \
+         The standard error is half the interval's width over 1.96. Residual correlation \
+         {:.3}: variance inflated {:.1} times. The surface's error at the optimum (a \
+         simulation there against the interpolation, which the fit corrects for): {:.4} of \
+         the RMS force.\n",
+        r.residual_correlation,
+        (1.0 + r.residual_correlation) / (1.0 - r.residual_correlation),
+        r.surface_error
     )?;
     Ok(())
+}
+
+/// "[lower, upper]", with "<" or ">" at an end that is the simulated
+/// range's, and "(not identifiable)" when both are.
+fn interval_text(v: &ParameterValue) -> String {
+    let Some(i) = v.interval else {
+        return "-".into();
+    };
+    let lower = if i.lower_open { "<" } else { "" };
+    let upper = if i.upper_open { ">" } else { "" };
+    let text = format!("[{lower}{:.5}, {upper}{:.5}]", i.lower, i.upper);
+    if v.identifiable {
+        text
+    } else {
+        format!("{text} (not identifiable)")
+    }
 }
 
 /// Where the baseline disagrees: per configuration and phase, and the

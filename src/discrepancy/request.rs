@@ -132,9 +132,10 @@ impl RequestError {
 
 /// Most simulations the workflow runs per configuration (measured file):
 /// the baseline's mu nodes and refinements, on each of them every
-/// candidate's screening values and the completion of the best one, and
-/// the two confirmation runs. Candidates run on a subset of the baseline's
-/// nodes, so this is an upper bound.
+/// candidate's screening values and the completion of the best one, the
+/// two confirmation runs, and the final model's runs at its joint optimum.
+/// Candidates run on a subset of the baseline's nodes, so this is an upper
+/// bound.
 pub fn max_jobs_per_configuration(s: &Settings) -> usize {
     let nodes = s.mu_nodes.len() + s.refinements;
     let screen: usize = Effect::ALL
@@ -149,7 +150,9 @@ pub fn max_jobs_per_configuration(s: &Settings) -> usize {
         })
         .max()
         .unwrap_or(0);
-    nodes + nodes * (screen + complete) + 2
+    // The confirmation runs (baseline and named model) and the final
+    // model's runs at its joint optimum.
+    nodes + nodes * (screen + complete) + 2 + s.parameter_refinements
 }
 
 /// Why `name` cannot name a run: the rule of sweep names (reports are
@@ -376,8 +379,8 @@ mod tests {
     }
 
     #[test]
-    fn the_default_bound_is_32_jobs_per_file() {
-        assert_eq!(max_jobs_per_configuration(&Settings::default()), 32);
+    fn the_default_bound_is_34_jobs_per_file() {
+        assert_eq!(max_jobs_per_configuration(&Settings::default()), 34);
     }
 
     #[test]
@@ -426,12 +429,12 @@ mod tests {
         assert_eq!(e.field().as_deref(), Some("final_substrate_element"), "{e}");
         let limits = RequestLimits {
             max_files: 20,
-            max_jobs: 63,
+            max_jobs: 67,
         };
         let two = request(&[("a", good.clone()), ("b", good)]);
         assert!(matches!(
             two.plan(&Settings::default(), &limits).unwrap_err(),
-            RequestError::TooManyJobs { count: 64, .. }
+            RequestError::TooManyJobs { count: 68, .. }
         ));
     }
 }

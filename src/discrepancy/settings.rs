@@ -30,6 +30,11 @@ pub struct Settings {
     /// (measured on the null data: 0.4025, then 0.4050, four runs for
     /// 0.0025 in mu).
     pub refine_spacing: f64,
+    /// Runs of the final model at its joint optimum, each followed by a
+    /// refit on the surface corrected by its error there (see
+    /// `workflow::reported_fits`): at most 2, fewer once the values move
+    /// by less than a quarter of their intervals' half-widths.
+    pub parameter_refinements: usize,
     /// Candidate grids use the mu nodes at least this far apart (0.05):
     /// the baseline's refinement can put a node next to another (0.5 and
     /// 0.505 measured on the adhesion data), and a local quadratic through
@@ -63,6 +68,7 @@ impl Default for Settings {
             refinements: 3,
             refine_tolerance: 0.1,
             refine_spacing: 0.01,
+            parameter_refinements: 2,
             candidate_node_spacing: 0.05,
             evidence_bic: 10.0,
             min_gap_reduction: 0.2,

@@ -242,6 +242,76 @@ pub fn misfit_where(
     m
 }
 
+/// Per configuration, the shear and normal residual series (measured -
+/// predicted, after the origin refinement of [`shifted_residuals`]) along
+/// the grid; None where a point is masked or either value is missing.
+pub fn residual_series(obs: &[Observed], pred: &Prediction) -> Vec<[Vec<Option<f64>>; 2]> {
+    obs.iter()
+        .zip(pred)
+        .map(|(o, (s, n))| {
+            let (points, delta) = shifted_residuals(o, s, n);
+            [0, 1].map(|k| {
+                points
+                    .iter()
+                    .map(|pair| pair[k].map(|(r, d)| r + delta * d))
+                    .collect()
+            })
+        })
+        .collect()
+}
+
+/// The sum of squares of `lambda` times `pred` against the measured
+/// forces as a quadratic in x = lambda - 1, C - 2 B x + A x^2, with each
+/// run's origin shift refitted with lambda (shift and scale trade against
+/// each other on a rising curve); the shift is unclamped here, unlike
+/// [`shifted_residuals`]'s, so that the quadratic stays exact.
+fn scale_quadratic(obs: &[Observed], pred: &Prediction) -> (f64, f64, f64) {
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for (o, (s, n)) in obs.iter().zip(pred) {
+        let (points, _) = shifted_residuals(o, s, n);
+        let (mut rr, mut rd, mut rp, mut dd, mut dp, mut pp) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for (i, pair) in points.iter().enumerate() {
+            for (k, v) in pair.iter().enumerate() {
+                if let (Some((r, d)), Some(p)) = (v, if k == 0 { s[i] } else { n[i] }) {
+                    rr += r * r;
+                    rd += r * d;
+                    rp += r * p;
+                    dd += d * d;
+                    dp += d * p;
+                    pp += p * p;
+                }
+            }
+        }
+        // Eliminating the shift delta = -(rd - x dp) / dd.
+        let inv = if dd > 0.0 { 1.0 / dd } else { 0.0 };
+        a += pp - dp * dp * inv;
+        b += rp - rd * dp * inv;
+        c += rr - rd * rd * inv;
+    }
+    (a, b, c)
+}
+
+/// Sum of squared residuals of `lambda` times `pred`, each run's origin
+/// shift refitted.
+pub fn scaled_sse(obs: &[Observed], pred: &Prediction, lambda: f64) -> f64 {
+    let (a, b, c) = scale_quadratic(obs, pred);
+    let x = lambda - 1.0;
+    c - 2.0 * b * x + a * x * x
+}
+
+/// The force scale lambda that fits `pred` best (one for all
+/// configurations: G is one value) and the sum of squares there, each
+/// run's origin shift refitted: both enter linearly, so the optimum
+/// follows in closed form.
+pub fn free_scale_sse(obs: &[Observed], pred: &Prediction) -> (f64, f64) {
+    let (a, b, c) = scale_quadratic(obs, pred);
+    if a > 0.0 {
+        (c - b * b / a, 1.0 + b / a)
+    } else {
+        (c, 1.0)
+    }
+}
+
 /// Per configuration misfits of `pred`.
 pub fn misfits(obs: &[Observed], pred: &[Curves]) -> Vec<Misfit> {
     obs.iter()
@@ -374,35 +444,6 @@ impl Surface {
         misfits(obs, &self.predict(mu, p))
             .into_iter()
             .fold(Misfit::default(), |a, b| a + b)
-    }
-
-    /// Standard errors of (mu, p) at the optimum from the curvature of the
-    /// SSE: cov = 2 sigma^2 H^-1 with sigma^2 = SSE / (n - k). The grid
-    /// points' residuals are correlated along each curve, so these are
-    /// lower bounds.
-    pub fn standard_errors(&self, obs: &[Observed], mu: f64, p: f64, k: usize) -> (f64, f64) {
-        let f = |a: f64, b: f64| self.misfit(obs, a, b).sse;
-        let m = self.misfit(obs, mu, p);
-        let sigma2 = m.sse / (m.n.saturating_sub(k)).max(1) as f64;
-        let hm = 0.01 * (self.mu[self.mu.len() - 1] - self.mu[0]);
-        let hp = 0.01 * (self.p[self.p.len() - 1] - self.p[0]);
-        let f0 = f(mu, p);
-        let hmm = (f(mu + hm, p) - 2.0 * f0 + f(mu - hm, p)) / (hm * hm);
-        if hp <= 0.0 {
-            return ((2.0 * sigma2 / hmm).sqrt(), f64::NAN);
-        }
-        let hpp = (f(mu, p + hp) - 2.0 * f0 + f(mu, p - hp)) / (hp * hp);
-        let hmp = (f(mu + hm, p + hp) - f(mu + hm, p - hp) - f(mu - hm, p + hp)
-            + f(mu - hm, p - hp))
-            / (4.0 * hm * hp);
-        let det = hmm * hpp - hmp * hmp;
-        if det.is_nan() || det <= 0.0 {
-            return (f64::NAN, f64::NAN);
-        }
-        (
-            (2.0 * sigma2 * hpp / det).sqrt(),
-            (2.0 * sigma2 * hmm / det).sqrt(),
-        )
     }
 }
 

@@ -93,6 +93,14 @@ fn workflow(hidden: ModelPoint, configurations: Vec<(f64, f64)>, seed: u64) -> s
     report
 }
 
+/// Whether the 95% interval of `name` admits `truth`.
+fn admits(r: &super::Report, name: &str, truth: f64) -> bool {
+    let p = &r.parameters[name];
+    let i = p.interval.unwrap_or_else(|| panic!("{name}: no interval"));
+    eprintln!("{name} {} in {i:?}: truth {truth}", p.value);
+    p.identifiable && i.admits(truth)
+}
+
 fn paper_configurations() -> Vec<(f64, f64)> {
     vec![
         (1.0, 2.8),
@@ -113,6 +121,7 @@ fn surrogate_null_data_name_no_effect() {
     assert_eq!(r.verdict, "none");
     assert!((r.parameters["mu"].value - 0.4).abs() < 0.03);
     assert!((r.parameters["shear_modulus"].value / 0.65 - 1.0).abs() < 0.05);
+    assert!(admits(&r, "mu", 0.4) && admits(&r, "shear_modulus", 0.65));
     assert!(r.gap_after <= r.gap_before + 1e-12);
     for c in r.ranking.iter().filter(|c| c.applicable) {
         assert!(
@@ -136,6 +145,8 @@ fn surrogate_hidden_adhesion_is_named_and_recovered() {
     assert!((r.parameters["mu"].value - 0.4).abs() < 0.05);
     assert!((r.parameters["adhesion_work"].value / 1.0 - 1.0).abs() < 0.3);
     assert!((r.parameters["shear_modulus"].value / 0.7 - 1.0).abs() < 0.05);
+    assert!(admits(&r, "mu", 0.4) && admits(&r, "shear_modulus", 0.7));
+    assert!(admits(&r, "adhesion_work", 1.0));
     assert!(r.gap_after < 0.5 * r.gap_before);
 }
 

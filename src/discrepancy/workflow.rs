@@ -32,6 +32,7 @@
 
 use super::candidates::{candidate, CandidateGrid, CandidateRuns};
 use super::fit::{fit_parameters, fit_parameters_base, fit_surface, requests, Fit};
+use super::interval::{joint_fit, surface_error, JointFit};
 use super::locate::locate;
 use super::misfit::{total, Misfit};
 use super::model::{Effect, ForceModel, ModelPoint, Request, SimCurve};
@@ -158,17 +159,21 @@ pub fn run(
     }
     reject_unconfirmed(settings, &mut confirmed);
     let phases_after = phase_residuals(obs, &confirmed.after_pred);
-    let mut parameters = fit_parameters_base(base, g_ref);
-    if let Some(e) = confirmed.verdict {
-        parameters = fit_parameters(e, &found.fitted[&e].0, g_ref);
-    }
+    let (base_joint, final_joint, surface_error) =
+        reported_fits(obs, settings, confirmation, &baseline, &found, &confirmed)?;
+    let parameters = match confirmed.verdict {
+        Some(e) => fit_parameters(e, &final_joint, g_ref),
+        None => fit_parameters_base(&final_joint, g_ref),
+    };
     let configurations = config_reports(obs, base, &own_mu, &locate, &phases_after, &confirmed);
     calibration.progress(1.0, "done");
     Ok(Report {
         verdict: confirmed.verdict.map_or("none", Effect::name).to_string(),
         ranking,
         parameters,
-        baseline_parameters: fit_parameters_base(base, g_ref),
+        baseline_parameters: fit_parameters_base(&base_joint, g_ref),
+        residual_correlation: final_joint.correlation,
+        surface_error,
         gap_before: total(&confirmed.before).gap(),
         gap_after: total(&confirmed.after).gap(),
         calibrated_gap: base_gap,
@@ -440,6 +445,120 @@ fn confirm(
         before_pred,
         after_pred,
     })
+}
+
+/// The joint fits the reported values come from (see [`super::interval`]),
+/// of the baseline and of the final model (the baseline for no verdict),
+/// and the final surface's error at the final optimum (RMS over the RMS
+/// measured force).
+///
+/// Each is fitted on its surface corrected by the surface's error where a
+/// simulation exists: first the confirmation run at the evidence fit's
+/// optimum. The joint optimum lies elsewhere (on the hidden-adhesion data
+/// W 1.43 against the evidence fit's 1.31 J/m^2) and the interpolation
+/// error changes along the way, so the final model is simulated again at
+/// its joint optimum and refitted with the error there, up to
+/// `parameter_refinements` times (hidden adhesion, true W 1.5 and mu 0.4:
+/// W 1.435 -> 1.461 -> 1.480, mu 0.4045 -> 0.4023 -> 0.4009; without the
+/// refinements the intervals missed both truths). Each refinement's step
+/// widens the intervals, as the bound of what the next would remove.
+fn reported_fits(
+    obs: &[Observed],
+    settings: &Settings,
+    confirmation: &mut dyn ForceModel,
+    baseline: &Baseline,
+    found: &Candidates,
+    c: &Confirmed,
+) -> anyhow::Result<(JointFit, JointFit, f64)> {
+    let base_error = surface_error(&c.before_pred, &baseline.fit.prediction);
+    let base_joint = joint_fit(obs, &baseline.surface, 2, Some(&base_error));
+    let (surface, k, mut error, effect) = match c.verdict {
+        Some(e) => {
+            let (fit, surface) = &found.fitted[&e];
+            (
+                surface,
+                3,
+                surface_error(&c.after_pred, &fit.prediction),
+                Some(e),
+            )
+        }
+        None => (&baseline.surface, 2, base_error, None),
+    };
+    let mut current = joint_fit(obs, surface, k, Some(&error));
+    for _ in 0..settings.parameter_refinements {
+        confirmation.progress(0.9, "refining the parameters at the joint optimum");
+        error = error_at(obs, settings, confirmation, surface, &current, effect)?;
+        let next = joint_fit(obs, surface, k, Some(&error));
+        let moved = current.steps_to(&next);
+        let settled = moved
+            .iter()
+            .zip(next.half_widths())
+            .all(|(m, h)| *m <= 0.25 * h);
+        current = next.widened(moved);
+        if settled {
+            break;
+        }
+    }
+    let base_joint = if effect.is_none() {
+        current
+    } else {
+        base_joint
+    };
+    Ok((base_joint, current, relative_rms(obs, &error)))
+}
+
+/// The surface's error at the joint optimum `j` of the final model
+/// (`effect`, None for the baseline): a simulation there with the
+/// confirmation model minus the surface's prediction. The run is at G =
+/// lambda times the surface's; the surface's forces at its own scale are
+/// the run's over lambda.
+fn error_at(
+    obs: &[Observed],
+    settings: &Settings,
+    confirmation: &mut dyn ForceModel,
+    surface: &Surface,
+    j: &JointFit,
+    effect: Option<Effect>,
+) -> anyhow::Result<Prediction> {
+    let g_ref = settings.reference_shear_modulus;
+    let mut point = at(settings, j.mu, j.scale * g_ref);
+    if let Some(e) = effect {
+        point = point.with(e, j.scale * j.p);
+    }
+    let sims = confirmation.evaluate(&requests(obs, &[point], |_| true))?;
+    let simulated: Prediction = unscaled(obs, &sims)?
+        .into_iter()
+        .map(|(sh, no)| {
+            let over = |v: Vec<Option<f64>>| -> Vec<Option<f64>> {
+                v.into_iter().map(|x| x.map(|y| y / j.lambda)).collect()
+            };
+            (over(sh), over(no))
+        })
+        .collect();
+    Ok(surface_error(&simulated, &surface.predict(j.mu, j.p)))
+}
+
+/// RMS of `error` over the RMS measured force at the same points.
+fn relative_rms(obs: &[Observed], error: &Prediction) -> f64 {
+    let (mut ee, mut ff, mut n) = (0.0, 0.0, 0usize);
+    for (o, (es, en)) in obs.iter().zip(error) {
+        for (e, f) in es
+            .iter()
+            .zip(&o.curve.shear)
+            .chain(en.iter().zip(&o.curve.normal))
+        {
+            if let (Some(e), Some(f)) = (e, f) {
+                ee += e * e;
+                ff += f * f;
+                n += 1;
+            }
+        }
+    }
+    if n > 0 && ff > 0.0 {
+        (ee / ff).sqrt()
+    } else {
+        f64::NAN
+    }
 }
 
 /// The named effect must also shrink the simulated gap clearly; an

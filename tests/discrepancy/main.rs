@@ -10,6 +10,8 @@
 //! hidden adhesion (named, with its premise, a best-mu trend over l_x).
 //! The adhesion case uses W = 1.5 J/m^2, inside the workflow's adhesion
 //! nodes (0 to 1.5), because W = 1 leaves no clear mu trend in 2% noise.
+//! In every case each true parameter (mu 0.4, G 0.65 MPa, the hidden W)
+//! must lie inside its reported 95% interval.
 //! Their figures and cost (the slowest binary of `make test`) are in
 //! BENCHMARKS.md.
 
@@ -67,6 +69,20 @@ fn param(r: &Value, name: &str) -> f64 {
     r["parameters"][name]["value"].as_f64().unwrap_or(f64::NAN)
 }
 
+/// Whether the reported 95% interval of `name` admits `truth` (inside it,
+/// or beyond an end that is the simulated range's), the parameter
+/// identifiable.
+fn admits(r: &Value, name: &str, truth: f64) -> bool {
+    let p = &r["parameters"][name];
+    let i = &p["interval"];
+    let (lo, hi) = (i["lower"].as_f64().unwrap(), i["upper"].as_f64().unwrap());
+    let open = |k: &str| i[k].as_bool().unwrap();
+    eprintln!("{name}: {} in [{lo}, {hi}], truth {truth}", p["value"]);
+    p["identifiable"] == true
+        && (lo <= truth || open("lower_open"))
+        && (truth <= hi || open("upper_open"))
+}
+
 #[test]
 fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
     let dir = tempfile::tempdir().unwrap();
@@ -84,7 +100,9 @@ fn hidden_adhesion_is_named_with_mu_and_w_recovered() {
         param(&r, "mu")
     );
     let w = param(&r, "adhesion_work");
-    assert!((w / 1.5 - 1.0).abs() < 0.3, "W {w}");
+    assert!((w / 1.5 - 1.0).abs() < 0.15, "W {w}");
+    assert!(admits(&r, "adhesion_work", 1.5) && admits(&r, "mu", 0.4));
+    assert!(admits(&r, "shear_modulus", 0.65));
     let (before, after) = (
         r["gap_before"].as_f64().unwrap(),
         r["gap_after"].as_f64().unwrap(),
@@ -116,6 +134,7 @@ fn hidden_tip_contact_is_located_at_lz_1_and_named() {
         .unwrap();
     assert!(cfg["lz"].as_f64().unwrap() > 0.99, "located at {cfg}");
     assert_eq!(r["verdict"], "tip_substrate_contact");
+    assert!(admits(&r, "mu", 0.4) && admits(&r, "shear_modulus", 0.65));
 }
 
 #[test]
@@ -138,4 +157,5 @@ fn null_data_name_no_effect_and_recover_mu() {
         "mu {}",
         param(&r, "mu")
     );
+    assert!(admits(&r, "mu", 0.4) && admits(&r, "shear_modulus", 0.65));
 }
