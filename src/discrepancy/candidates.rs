@@ -5,6 +5,7 @@
 //! complete the best) are driven by [`super::workflow::run`].
 
 use super::fit::{fit_parameters, fit_surface, requests, Fit};
+use super::interval::joint_fit;
 use super::misfit::{aic, bic, Misfit};
 use super::model::{Effect, ModelPoint, Request, SimCurve};
 use super::observed::Observed;
@@ -177,7 +178,7 @@ impl CandidateRuns {
             p,
             nodes,
         };
-        Ok((fit_surface(obs, &surface, 3), surface))
+        Ok((fit_surface(obs, &surface), surface))
     }
 }
 
@@ -195,7 +196,9 @@ pub(super) fn candidate(
     let (mb, mc) = common_misfits(obs, base, &fit.prediction);
     let mut c = Candidate::fitted(
         effect,
-        &fit_parameters(effect, &fit.joint, g_ref),
+        // Its values and intervals as reported, from the joint fit with G
+        // free (on the surface as it is: only the final model is refined).
+        &fit_parameters(effect, &joint_fit(obs, surface, k, None), g_ref),
         fit.misfit.gap(),
         fit.per_config.iter().map(Misfit::gap).collect(),
         aic(&fit.misfit, k),

@@ -2,7 +2,7 @@
 //! set of model points, the optimum of a surface with its figures, and the
 //! fitted parameters as reported.
 
-use super::interval::{joint_fit, Interval, JointFit};
+use super::interval::{Interval, JointFit};
 use super::misfit::{total, Misfit};
 use super::model::{Effect, ModelPoint, Request};
 use super::observed::Observed;
@@ -38,13 +38,10 @@ pub(super) struct Fit {
     pub(super) per_config: Vec<Misfit>,
     /// The prediction at the optimum.
     pub(super) prediction: Prediction,
-    /// The joint fit with G free that the reported values and intervals
-    /// come from (see [`super::interval`]).
-    pub(super) joint: JointFit,
     pub(super) at_edge: bool,
 }
 
-pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
+pub(super) fn fit_surface(obs: &[Observed], s: &Surface) -> Fit {
     let (mu, p, _) = s.minimise(|a, b| s.misfit(obs, a, b).sse);
     let pred = s.predict(mu, p);
     let per_config = misfits(obs, &pred);
@@ -61,7 +58,6 @@ pub(super) fn fit_surface(obs: &[Observed], s: &Surface, k: usize) -> Fit {
         misfit: total(&per_config),
         per_config,
         prediction: pred,
-        joint: joint_fit(obs, s, k, None),
         at_edge,
     }
 }

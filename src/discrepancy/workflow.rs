@@ -209,7 +209,7 @@ fn calibrate_baseline(
         base_nodes.push(Node::new(obs, chunk)?);
     }
     let mut baseline = surface_of(&mu_nodes, &base_nodes);
-    let mut base = fit_surface(obs, &baseline, 2);
+    let mut base = fit_surface(obs, &baseline);
     // Refinement: the forces need not be smooth in mu (the coarse runs can
     // change contact mode between nodes: measured at l_x = 1, H_c = 2.8,
     // where mu = 0.376 and 0.4 give normal forces 20% apart at u = 2.85),
@@ -238,7 +238,7 @@ fn calibrate_baseline(
         base_nodes.insert(k, node);
         base_sims.insert(k, sims);
         baseline = surface_of(&mu_nodes, &base_nodes);
-        base = fit_surface(obs, &baseline, 2);
+        base = fit_surface(obs, &baseline);
         if (interpolated - simulated).abs() <= settings.refine_tolerance * simulated {
             break;
         }
