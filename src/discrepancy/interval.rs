@@ -35,7 +35,9 @@
 //! identifiable from these data.
 
 use super::observed::Observed;
-use super::surface::{free_scale_sse, misfits, residual_series, scaled_sse, Prediction, Surface};
+use super::surface::{
+    free_scale_sse, misfits, residual_series, scaled_sse, BoxSearch, Prediction, Surface,
+};
 use serde::Serialize;
 
 /// chi-squared quantile of one degree of freedom at 0.95.
@@ -193,43 +195,6 @@ fn argmin(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     (x, best)
 }
 
-/// The minimiser of `f` over the box and its value: a grid of 40 x 20
-/// steps, then eight halvings of the steps around the best point.
-fn argmin2(
-    f: impl Fn(f64, f64) -> f64,
-    (a0, a1): (f64, f64),
-    (b0, b1): (f64, f64),
-) -> (f64, f64, f64) {
-    let (na, nb) = (40, if b1 > b0 { 20 } else { 0 });
-    let (mut ha, mut hb) = ((a1 - a0) / na as f64, (b1 - b0) / nb.max(1) as f64);
-    let mut best = (a0, b0, f64::INFINITY);
-    for i in 0..=na {
-        for j in 0..=nb {
-            let (a, b) = (a0 + ha * i as f64, b0 + hb * j as f64);
-            let v = f(a, b);
-            if v < best.2 {
-                best = (a, b, v);
-            }
-        }
-    }
-    for _ in 0..8 {
-        ha *= 0.5;
-        hb *= 0.5;
-        let centre = best;
-        for di in -1..=1 {
-            for dj in -1..=1 {
-                let a = (centre.0 + ha * di as f64).clamp(a0, a1);
-                let b = (centre.1 + hb * dj as f64).clamp(b0, b1);
-                let v = f(a, b);
-                if v < best.2 {
-                    best = (a, b, v);
-                }
-            }
-        }
-    }
-    best
-}
-
 /// The interval of {x in [lo, hi] : excess(x) <= bound} around `x0`, where
 /// excess(x0) = 0: a scan of 10 steps outwards on each side, then 30
 /// bisections of the first step that crosses the bound (the profiles are
@@ -313,7 +278,15 @@ pub fn joint_fit(
     let free = |a: f64, b: f64| free_scale_sse(obs, &predict(a, b));
     let mu_range = (s.mu[0], s.mu[s.mu.len() - 1]);
     let p_range = (s.p[0], s.p[s.p.len() - 1]);
-    let (mu, p, best) = argmin2(|a, b| free(a, b).0, mu_range, p_range);
+    // Coarser than the evidence fit's search (200 x 100 steps, five
+    // halvings), with more halvings: each evaluation here is a closed-form
+    // scale fit, and the profiles below repeat the work many times.
+    let search = BoxSearch {
+        steps: (40, 20),
+        halvings: 8,
+        reach: 1,
+    };
+    let (mu, p, best) = search.minimise(|a, b| free(a, b).0, mu_range, p_range);
     let lambda = free(mu, p).1;
     let pred = predict(mu, p);
     let n = misfits(obs, &pred).iter().map(|m| m.n).sum::<usize>();
@@ -418,7 +391,12 @@ mod tests {
             let (x, y) = (a - 0.41, b - 1.2);
             x * x + 3.0 * y * y + 0.5 * x * y
         };
-        let (a, b, v) = argmin2(f, (0.3, 0.7), (0.0, 1.5));
+        let search = BoxSearch {
+            steps: (40, 20),
+            halvings: 8,
+            reach: 1,
+        };
+        let (a, b, v) = search.minimise(f, (0.3, 0.7), (0.0, 1.5));
         assert!(
             (a - 0.41).abs() < 1e-3 && (b - 1.2).abs() < 1e-3 && v < 1e-6,
             "{a} {b}"

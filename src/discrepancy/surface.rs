@@ -141,6 +141,60 @@ pub fn lagrange(nodes: &[f64], x: f64) -> Vec<f64> {
         .collect()
 }
 
+/// A minimisation over a box: a grid of `steps` (the second ignored when
+/// the box is flat in it), then `halvings` times the steps halved around
+/// the best point, trying `reach` steps either way in each direction.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxSearch {
+    pub steps: (usize, usize),
+    pub halvings: usize,
+    pub reach: i32,
+}
+
+impl BoxSearch {
+    /// The minimiser of `objective` over [a0, a1] x [b0, b1] and its value.
+    pub fn minimise(
+        &self,
+        objective: impl Fn(f64, f64) -> f64,
+        (a0, a1): (f64, f64),
+        (b0, b1): (f64, f64),
+    ) -> (f64, f64, f64) {
+        let (na, nb) = (self.steps.0, if b1 > b0 { self.steps.1 } else { 0 });
+        let mut best = (a0, b0, f64::INFINITY);
+        for i in 0..=na {
+            for j in 0..=nb {
+                let a = a0 + (a1 - a0) * i as f64 / na as f64;
+                let b = if nb > 0 {
+                    b0 + (b1 - b0) * j as f64 / nb as f64
+                } else {
+                    b0
+                };
+                let f = objective(a, b);
+                if f < best.2 {
+                    best = (a, b, f);
+                }
+            }
+        }
+        let (mut ha, mut hb) = ((a1 - a0) / na as f64, (b1 - b0) / nb.max(1) as f64);
+        for _ in 0..self.halvings {
+            ha *= 0.5;
+            hb *= 0.5;
+            let centre = best;
+            for di in -self.reach..=self.reach {
+                for dj in -self.reach..=self.reach {
+                    let a = (centre.0 + ha * di as f64).clamp(a0, a1);
+                    let b = (centre.1 + hb * dj as f64).clamp(b0, b1);
+                    let f = objective(a, b);
+                    if f < best.2 {
+                        best = (a, b, f);
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Predictions on a grid of nodes: `mu` x `p` (p has one node for the
 /// baseline and for a switch). `nodes[i][j]` is at (mu[i], p[j]).
 #[derive(Clone, Debug)]
@@ -402,41 +456,13 @@ impl Surface {
     /// The (mu, p) minimising `objective` over the surface's box, with the
     /// objective's value there.
     pub fn minimise(&self, objective: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
-        let (m0, m1) = Self::bounds(&self.mu);
-        let (p0, p1) = Self::bounds(&self.p);
-        let (nm, np) = (200, if p1 > p0 { 100 } else { 0 });
-        let mut best = (m0, p0, f64::INFINITY);
-        for i in 0..=nm {
-            for j in 0..=np {
-                let mu = m0 + (m1 - m0) * i as f64 / nm as f64;
-                let p = if np > 0 {
-                    p0 + (p1 - p0) * j as f64 / np as f64
-                } else {
-                    p0
-                };
-                let f = objective(mu, p);
-                if f < best.2 {
-                    best = (mu, p, f);
-                }
-            }
-        }
-        let (mut hm, mut hp) = ((m1 - m0) / nm as f64, (p1 - p0) / np.max(1) as f64);
-        for _ in 0..5 {
-            hm *= 0.5;
-            hp *= 0.5;
-            let centre = best;
-            for di in -2..=2 {
-                for dj in -2..=2 {
-                    let mu = (centre.0 + hm * di as f64).clamp(m0, m1);
-                    let p = (centre.1 + hp * dj as f64).clamp(p0, p1);
-                    let f = objective(mu, p);
-                    if f < best.2 {
-                        best = (mu, p, f);
-                    }
-                }
-            }
-        }
-        best
+        let (mu, p) = (Self::bounds(&self.mu), Self::bounds(&self.p));
+        let search = BoxSearch {
+            steps: (200, 100),
+            halvings: 5,
+            reach: 2,
+        };
+        search.minimise(objective, mu, p)
     }
 
     /// Total misfit at (mu, p).
