@@ -9,7 +9,7 @@
 //! fixed W / G and tau0 / G): two or three slopes determine G to about 1%,
 //! and mu and W trade against that error (measured on surrogate data: G
 //! 0.8% high put mu at 0.3979 and W at 1.047 for 0.4 and 1.0, outside
-//! intervals that held G fixed; the joint fit gives 0.4000 and 1.00).
+//! intervals that held G fixed; the joint fit gives 0.4002 and 0.996).
 //!
 //! Intervals: where a parameter's profile (the sum of squares minimised
 //! over the other parameters) lies within `chi2(1, 0.95) sigma_eff^2` of

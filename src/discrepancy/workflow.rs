@@ -459,8 +459,9 @@ fn confirm(
 /// error changes along the way, so the final model is simulated again at
 /// its joint optimum and refitted with the error there, up to
 /// `parameter_refinements` times (hidden adhesion, true W 1.5 and mu 0.4:
-/// W 1.435 -> 1.461 -> 1.480, mu 0.4045 -> 0.4023 -> 0.4009; without the
-/// refinements the intervals missed both truths). Each refinement's step
+/// W 1.435 and mu 0.4045 with the confirmation run's correction alone,
+/// whose intervals missed both truths; 1.475 and 0.4013 after two
+/// refinements). Each refinement's step
 /// widens the intervals, as the bound of what the next would remove.
 fn reported_fits(
     obs: &[Observed],
