@@ -541,7 +541,7 @@ fn error_at(
 
 /// RMS of `error` over the RMS measured force at the same points.
 fn relative_rms(obs: &[Observed], error: &Prediction) -> f64 {
-    let (mut ee, mut ff, mut n) = (0.0, 0.0, 0usize);
+    let mut m = Misfit::default();
     for (o, (es, en)) in obs.iter().zip(error) {
         for (e, f) in es
             .iter()
@@ -549,17 +549,13 @@ fn relative_rms(obs: &[Observed], error: &Prediction) -> f64 {
             .chain(en.iter().zip(&o.curve.normal))
         {
             if let (Some(e), Some(f)) = (e, f) {
-                ee += e * e;
-                ff += f * f;
-                n += 1;
+                m.sse += e * e;
+                m.norm += f * f;
+                m.n += 1;
             }
         }
     }
-    if n > 0 && ff > 0.0 {
-        (ee / ff).sqrt()
-    } else {
-        f64::NAN
-    }
+    m.gap()
 }
 
 /// The named effect must also shrink the simulated gap clearly; an
